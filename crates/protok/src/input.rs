@@ -1,0 +1,368 @@
+//! Input assembly: the vertex stream of a draw grouped into primitives.
+//!
+//! Stage: first fixed-function step. Reads the index buffer (or consecutive vertices),
+//! applies base vertex and primitive restart, validates every index against the vertex
+//! buffer, and produces each primitive's vertex ids in the order the topology defines
+//! (Vulkan's conventions for strips, fans and adjacency).
+use crate::error::{Error, Result};
+use crate::pipeline::Topology;
+
+/// An index buffer.
+#[derive(Clone, Copy, Debug)]
+pub enum Indices<'a> {
+    /// 16-bit indices (restart value 0xFFFF).
+    U16(&'a [u16]),
+    /// 32-bit indices (restart value 0xFFFF_FFFF).
+    U32(&'a [u32]),
+}
+
+impl Indices<'_> {
+    /// Number of indices.
+    pub fn len(&self) -> usize {
+        match self {
+            Indices::U16(i) => i.len(),
+            Indices::U32(i) => i.len(),
+        }
+    }
+    /// Whether there are no indices.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    #[inline]
+    fn get(&self, i: usize) -> u32 {
+        match self {
+            Indices::U16(x) => x[i] as u32,
+            Indices::U32(x) => x[i],
+        }
+    }
+    fn restart_value(&self) -> u32 {
+        match self {
+            Indices::U16(_) => 0xFFFF,
+            Indices::U32(_) => 0xFFFF_FFFF,
+        }
+    }
+}
+
+/// The geometry of a draw call: vertex buffer, optional index buffer, ranges and instancing.
+///
+/// ```
+/// use protok::{Draw, Indices};
+/// let verts = [[0.0f32; 3]; 4];
+/// let idx = [0u16, 1, 2, 2, 1, 3];
+/// let d = Draw::new(&verts).indexed(Indices::U16(&idx)).instances(10);
+/// assert_eq!(d.instance_count, 10);
+/// ```
+#[derive(Clone, Copy, Debug)]
+pub struct Draw<'a, V> {
+    /// The vertex buffer.
+    pub vertices: &'a [V],
+    /// The index buffer (`None` = consecutive vertices).
+    pub indices: Option<Indices<'a>>,
+    /// First vertex (non-indexed) or first index (indexed).
+    pub first: u32,
+    /// Number of vertices or indices (`None` = to the end of the buffer).
+    pub count: Option<u32>,
+    /// Added to every index before reading the vertex buffer.
+    pub base_vertex: i32,
+    /// Number of instances.
+    pub instance_count: u32,
+    /// Instance id of the first instance.
+    pub first_instance: u32,
+}
+
+impl<'a, V> Draw<'a, V> {
+    /// All vertices of `vertices`, one instance.
+    pub fn new(vertices: &'a [V]) -> Self {
+        Draw {
+            vertices,
+            indices: None,
+            first: 0,
+            count: None,
+            base_vertex: 0,
+            instance_count: 1,
+            first_instance: 0,
+        }
+    }
+    /// Draws through an index buffer.
+    pub fn indexed(mut self, indices: Indices<'a>) -> Self {
+        self.indices = Some(indices);
+        self
+    }
+    /// Restricts the draw to `count` vertices or indices from `first`.
+    pub fn range(mut self, first: u32, count: u32) -> Self {
+        self.first = first;
+        self.count = Some(count);
+        self
+    }
+    /// Sets the base vertex.
+    pub fn base_vertex(mut self, base: i32) -> Self {
+        self.base_vertex = base;
+        self
+    }
+    /// Sets the number of instances.
+    pub fn instances(mut self, n: u32) -> Self {
+        self.instance_count = n;
+        self
+    }
+    /// Sets the first instance id.
+    pub fn first_instance(mut self, first: u32) -> Self {
+        self.first_instance = first;
+        self
+    }
+}
+
+/// Primitives of one draw as vertex ids, `stride` ids per primitive.
+#[derive(Clone, Debug, Default)]
+pub struct Assembled {
+    /// Vertex ids per primitive (vertex buffer indices, base vertex applied).
+    pub ids: Vec<u32>,
+    /// Ids per primitive: 1, 2, 3, 4 (lines with adjacency) or 6 (triangles with adjacency).
+    pub stride: usize,
+    /// Smallest vertex id referenced.
+    pub min_id: u32,
+    /// Largest vertex id referenced.
+    pub max_id: u32,
+}
+
+impl Assembled {
+    /// Number of primitives.
+    pub fn len(&self) -> usize {
+        if self.stride == 0 {
+            0
+        } else {
+            self.ids.len() / self.stride
+        }
+    }
+    /// Whether no primitive was assembled.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// Ids per primitive of a topology.
+pub fn stride_of(t: Topology) -> usize {
+    match t {
+        Topology::PointList => 1,
+        Topology::LineList | Topology::LineStrip => 2,
+        Topology::TriangleList | Topology::TriangleStrip | Topology::TriangleFan => 3,
+        Topology::LineListWithAdjacency | Topology::LineStripWithAdjacency => 4,
+        Topology::TriangleListWithAdjacency | Topology::TriangleStripWithAdjacency => 6,
+    }
+}
+
+/// Assembles a draw's primitives, validating every vertex id. Vertices that do not complete
+/// a primitive at the end of the stream (or before a restart) are ignored, as in OpenGL and
+/// Vulkan.
+pub fn assemble<V>(draw: &Draw<V>, topology: Topology, restart: bool) -> Result<Assembled> {
+    let nverts = draw.vertices.len();
+    let stride = stride_of(topology);
+    let mut out = Assembled {
+        ids: Vec::new(),
+        stride,
+        min_id: u32::MAX,
+        max_id: 0,
+    };
+    // The stream of vertex ids, split at restarts.
+    let mut segment: Vec<u32> = Vec::new();
+    let flush = |seg: &mut Vec<u32>, out: &mut Assembled| {
+        emit(topology, seg, &mut out.ids);
+        seg.clear();
+    };
+    match draw.indices {
+        None => {
+            let first = draw.first as usize;
+            let count = draw.count.map(|c| c as usize).unwrap_or(nverts.saturating_sub(first));
+            let end = first.checked_add(count).unwrap_or(usize::MAX);
+            if end > nverts {
+                return Err(Error::RangeOutOfBounds {
+                    what: "vertex",
+                    first,
+                    end,
+                    len: nverts,
+                });
+            }
+            if end > u32::MAX as usize {
+                return Err(Error::LimitExceeded {
+                    what: "vertex count",
+                    value: end as u64,
+                    limit: u32::MAX as u64,
+                });
+            }
+            segment.extend(first as u32..end as u32);
+            flush(&mut segment, &mut out);
+        }
+        Some(ix) => {
+            let first = draw.first as usize;
+            let count = draw.count.map(|c| c as usize).unwrap_or(ix.len().saturating_sub(first));
+            let end = first.checked_add(count).unwrap_or(usize::MAX);
+            if end > ix.len() {
+                return Err(Error::RangeOutOfBounds {
+                    what: "index",
+                    first,
+                    end,
+                    len: ix.len(),
+                });
+            }
+            segment.reserve(count);
+            let rv = ix.restart_value();
+            for pos in first..end {
+                let raw = ix.get(pos);
+                if restart && raw == rv {
+                    flush(&mut segment, &mut out);
+                    continue;
+                }
+                let id = raw as i64 + draw.base_vertex as i64;
+                if id < 0 || id >= nverts as i64 {
+                    return Err(Error::IndexOutOfRange {
+                        index: raw as i64,
+                        position: pos,
+                        base_vertex: draw.base_vertex,
+                        vertex_count: nverts,
+                    });
+                }
+                segment.push(id as u32);
+            }
+            flush(&mut segment, &mut out);
+        }
+    }
+    for &id in &out.ids {
+        out.min_id = out.min_id.min(id);
+        out.max_id = out.max_id.max(id);
+    }
+    if out.ids.is_empty() {
+        out.min_id = 0;
+    }
+    Ok(out)
+}
+
+/// Appends the primitives of one restart-free segment.
+fn emit(t: Topology, s: &[u32], out: &mut Vec<u32>) {
+    let n = s.len();
+    match t {
+        Topology::PointList => out.extend_from_slice(s),
+        Topology::LineList => out.extend_from_slice(&s[..n / 2 * 2]),
+        Topology::LineStrip => {
+            for i in 1..n {
+                out.extend_from_slice(&[s[i - 1], s[i]]);
+            }
+        }
+        Topology::TriangleList => out.extend_from_slice(&s[..n / 3 * 3]),
+        Topology::TriangleStrip => {
+            for i in 2..n {
+                // Odd triangles swap their first two vertices to keep the strip's winding.
+                if i % 2 == 0 {
+                    out.extend_from_slice(&[s[i - 2], s[i - 1], s[i]]);
+                } else {
+                    out.extend_from_slice(&[s[i - 1], s[i - 2], s[i]]);
+                }
+            }
+        }
+        Topology::TriangleFan => {
+            for i in 2..n {
+                out.extend_from_slice(&[s[i - 1], s[i], s[0]]);
+            }
+        }
+        Topology::LineListWithAdjacency => out.extend_from_slice(&s[..n / 4 * 4]),
+        Topology::LineStripWithAdjacency => {
+            for i in 3..n {
+                out.extend_from_slice(&[s[i - 3], s[i - 2], s[i - 1], s[i]]);
+            }
+        }
+        Topology::TriangleListWithAdjacency => out.extend_from_slice(&s[..n / 6 * 6]),
+        Topology::TriangleStripWithAdjacency => {
+            if n < 6 {
+                return;
+            }
+            let tris = (n - 4) / 2;
+            // The OpenGL/Vulkan table of triangle strips with adjacency, 1-based vertex
+            // numbers: (main 1, adj 1-2, main 2, adj 2-3, main 3, adj 3-1).
+            for i in 0..tris {
+                let v = |k: usize| s[k - 1];
+                let prim = if tris == 1 {
+                    [v(1), v(2), v(3), v(6), v(5), v(4)]
+                } else if i == 0 {
+                    [v(1), v(2), v(3), v(7), v(5), v(4)]
+                } else {
+                    let j = 2 * i;
+                    let last = i == tris - 1;
+                    if i % 2 == 1 {
+                        let a23 = if last { j + 6 } else { j + 7 };
+                        [v(j + 3), v(j - 1), v(j + 1), v(j + 4), v(j + 5), v(a23)]
+                    } else {
+                        [v(j + 1), v(j - 1), v(j + 3), v(j + 6), v(j + 5), v(j + 4)]
+                    }
+                };
+                out.extend_from_slice(&prim);
+            }
+        }
+    }
+}
+
+/// Positions (in the primitive's ids) of the vertices that form the rasterized primitive.
+pub fn main_vertices(t: Topology) -> &'static [usize] {
+    match t {
+        Topology::PointList => &[0],
+        Topology::LineList | Topology::LineStrip => &[0, 1],
+        Topology::LineListWithAdjacency | Topology::LineStripWithAdjacency => &[1, 2],
+        Topology::TriangleList | Topology::TriangleStrip | Topology::TriangleFan => &[0, 1, 2],
+        Topology::TriangleListWithAdjacency | Topology::TriangleStripWithAdjacency => &[0, 2, 4],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ids(t: Topology, n: usize) -> Vec<u32> {
+        let v = vec![0u8; n];
+        assemble(&Draw::new(&v), t, false).unwrap().ids
+    }
+
+    #[test]
+    fn strips_and_fans_follow_vulkan() {
+        assert_eq!(ids(Topology::TriangleStrip, 5), vec![0, 1, 2, 2, 1, 3, 2, 3, 4]);
+        assert_eq!(ids(Topology::TriangleFan, 5), vec![1, 2, 0, 2, 3, 0, 3, 4, 0]);
+        assert_eq!(ids(Topology::LineStrip, 3), vec![0, 1, 1, 2]);
+        // Leftover vertices are ignored.
+        assert_eq!(ids(Topology::TriangleList, 7).len(), 6);
+        assert_eq!(ids(Topology::LineList, 3).len(), 2);
+    }
+
+    #[test]
+    fn restart_splits_strips() {
+        let v = vec![0u8; 8];
+        let idx = [0u16, 1, 2, 0xFFFF, 3, 4, 5];
+        let a = assemble(&Draw::new(&v).indexed(Indices::U16(&idx)), Topology::TriangleStrip, true)
+            .unwrap();
+        assert_eq!(a.ids, vec![0, 1, 2, 3, 4, 5]);
+    }
+
+    #[test]
+    fn out_of_range_indices_are_errors() {
+        let v = vec![0u8; 3];
+        let idx = [0u32, 1, 3];
+        let e = assemble(&Draw::new(&v).indexed(Indices::U32(&idx)), Topology::TriangleList, false)
+            .unwrap_err();
+        assert!(e.to_string().contains("index 3"), "{e}");
+        let e = assemble(&Draw::new(&v).range(2, 5), Topology::TriangleList, false).unwrap_err();
+        assert!(e.to_string().contains("2..7"), "{e}");
+        let idx = [0u32, 1, 2];
+        let e = assemble(
+            &Draw::new(&v).indexed(Indices::U32(&idx)).base_vertex(-1),
+            Topology::TriangleList,
+            false,
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("base vertex -1"), "{e}");
+    }
+
+    #[test]
+    fn triangle_strip_with_adjacency_matches_the_table() {
+        // 8 vertices: 2 triangles. First: (1,3,5) adj (2,7,4); last (i=1, odd):
+        // (5,3,7) adj (1,4? ...) per the spec: main 2i+3=5, 2i+1=3, 2i+5=7; adj 2i-1=1, 2i+4=6, 2i+6=8.
+        let a = ids(Topology::TriangleStripWithAdjacency, 8);
+        assert_eq!(a.len(), 12);
+        assert_eq!(&a[..6], &[0, 1, 2, 6, 4, 3]);
+        assert_eq!(&a[6..], &[4, 0, 2, 5, 6, 7]);
+    }
+}

@@ -1,0 +1,98 @@
+//! # protok: the programmable real-time graphics pipeline, in software
+//!
+//! protok is a GPU you can read: every stage of the real-time pipeline, written in plain Rust,
+//! running on the CPU's cores, bit-identical for any thread count.
+//!
+//! The execution model is that of a GPU:
+//! - **set-up**: create programs (Rust values implementing [`VertexShader`] and
+//!   [`FragmentShader`]; their fields are the constants, or uniforms), allocate resources
+//!   (vertex buffers are slices of any `Copy` struct, [`Indices`], [`ColorTarget`],
+//!   [`DepthStencilTarget`]);
+//! - **render loop**: draw calls ([`Device::draw`]). One draw call is one pass of geometry
+//!   through the pipeline:
+//!
+//! ```text
+//! input assembly -> vertex -> clip -> setup + binning -> raster (2x2 quads) -> fragment -> merge
+//!   input.rs      vertex.rs clip.rs     setup.rs            raster.rs        shader.rs  merge.rs
+//! ```
+//!
+//! ## Hello, triangle
+//! ```
+//! use protok::*;
+//! use protok::glam::{Vec2, Vec4};
+//!
+//! #[derive(Clone, Copy, Default, Varyings)]
+//! struct Colour { rgb: Vec4 }
+//!
+//! struct Pass;
+//! impl VertexShader for Pass {
+//!     type Vertex = (Vec2, Vec4);
+//!     type Varyings = Colour;
+//!     fn shade(&self, v: &(Vec2, Vec4), _: VertexIds) -> VertexOutput<Colour> {
+//!         VertexOutput::new(v.0.extend(0.0).extend(1.0), Colour { rgb: v.1 })
+//!     }
+//! }
+//! struct Flat;
+//! impl FragmentShader for Flat {
+//!     type Varyings = Colour;
+//!     type Output = Vec4;
+//!     fn shade(&self, f: &Fragment<Colour>) -> Option<Vec4> { Some(f.varyings().rgb) }
+//! }
+//!
+//! let device = Device::new(0)?;
+//! let mut image = ColorTarget::new(64, 64, ColorFormat::Rgba8Unorm)?;
+//! image.clear(Vec4::new(0.0, 0.0, 0.0, 1.0));
+//! let tri = [
+//!     (Vec2::new(-0.8, -0.8), Vec4::new(1.0, 0.0, 0.0, 1.0)),
+//!     (Vec2::new(0.8, -0.8), Vec4::new(0.0, 1.0, 0.0, 1.0)),
+//!     (Vec2::new(0.0, 0.8), Vec4::new(0.0, 0.0, 1.0, 1.0)),
+//! ];
+//! let stats = device.draw(
+//!     &mut RenderTargets::new().color(&mut image),
+//!     &Pipeline::default(),
+//!     &Pass,
+//!     &Flat,
+//!     &Draw::new(&tri),
+//! )?;
+//! assert!(stats.raster.fragments_written > 1000);
+//! assert_ne!(image.pixel(32, 40), Vec4::new(0.0, 0.0, 0.0, 1.0));
+//! # Ok::<(), protok::Error>(())
+//! ```
+//!
+//! ## Conventions
+//! - Clip space: `x, y` in `[-w, w]`, `y` up; `z` in `[0, w]` ([`ClipDepth::ZeroToOne`], as
+//!   Vulkan and glam's `perspective_rh`) or `[-w, w]` ([`ClipDepth::NegativeOneToOne`]).
+//! - Window space: pixel centres at `+0.5`, row 0 at the top of the image; front faces are
+//!   counter-clockwise on screen by default.
+//! - Rasterization: 8 sub-pixel bits, top-left fill rule, perspective-correct interpolation.
+#![warn(missing_docs)]
+
+pub mod clip;
+pub mod device;
+pub mod error;
+pub mod input;
+pub mod merge;
+pub mod pipeline;
+pub mod raster;
+pub mod resources;
+pub mod setup;
+pub mod shader;
+pub mod varyings;
+mod vertex;
+
+pub use glam;
+pub use protok_derive::Varyings;
+
+pub use device::{Device, DrawStats, RenderTargets};
+pub use error::{Error, Result};
+pub use input::{Draw, Indices};
+pub use merge::blend;
+pub use pipeline::*;
+pub use raster::RasterStats;
+pub use resources::format::{ColorFormat, DepthFormat};
+pub use resources::target::{ColorTarget, DepthStencilTarget, TILE_SIZE};
+pub use shader::{
+    DepthOnly, Fragment, FragmentOutput, FragmentShader, Quad, VertexIds, VertexOutput,
+    VertexShader, WithDepth,
+};
+pub use varyings::{Interpolation, Lanes, Varyings, Weights};

@@ -1,0 +1,354 @@
+//! Rasterization, per screen tile: coverage of 8x8 blocks and 2x2 quads, interpolation, the
+//! fragment stage, and the merge stage.
+//!
+//! Stage: the back end. One worker owns one tile of every bound target at a time and runs the
+//! tile's primitives in submission order, so the result equals a serial run bit for bit.
+//! Inside a tile, 8x8 blocks are first classified by their corners against the three edge
+//! functions: blocks outside any edge are skipped, blocks inside all three skip per-pixel
+//! coverage. Fragments are then shaded in 2x2 quads (helper lanes interpolated for
+//! derivatives), with the early depth test whenever the shader cannot change its outcome.
+use crate::merge::{apply_write_mask, blend, depth_test, stencil_test, stencil_write};
+use crate::pipeline::{BlendState, CompareFunction, StencilState};
+use crate::resources::format::{ColorFormat, DepthFormat};
+use crate::resources::target::{TILE_SHIFT, TILE_SIZE};
+use crate::setup::{block_inside, block_outside, RasterPrim, SUBPIXEL};
+use crate::shader::{Fragment, FragmentOutput, FragmentShader, Quad};
+use crate::varyings::{Varyings, Weights};
+use glam::{Vec3, Vec4};
+
+/// Side of the blocks classified before per-pixel work.
+const BLOCK: i32 = 8;
+
+/// Depth test state of a draw with a bound depth buffer.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct DepthCtx {
+    pub format: DepthFormat,
+    pub compare: CompareFunction,
+    pub write: bool,
+}
+
+/// Merge state of one colour target.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct TargetCtx {
+    pub format: ColorFormat,
+    pub blend: Option<BlendState>,
+    pub mask: u8,
+    pub constant: Vec4,
+}
+
+/// Everything the back end needs about a draw besides the primitives.
+#[derive(Clone, Debug)]
+pub(crate) struct BackEnd {
+    pub depth: Option<DepthCtx>,
+    pub stencil: Option<StencilState>,
+    pub targets: Vec<TargetCtx>,
+    pub zmin: f32,
+    pub zmax: f32,
+    /// Early tests allowed (the shader can't change their outcome or side effects).
+    pub early: bool,
+}
+
+/// The slices of every bound target that belong to one tile.
+pub(crate) struct TileTargets<'a> {
+    pub x0: i32,
+    pub y0: i32,
+    pub colors: Vec<&'a mut [u8]>,
+    pub depth: Option<&'a mut [u32]>,
+    pub stencil: Option<&'a mut [u8]>,
+}
+
+/// Counters of the back end (summed over tiles; the sum is independent of scheduling).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RasterStats {
+    /// 2x2 quads with at least one covered lane.
+    pub quads: u64,
+    /// Covered fragments (before any test).
+    pub fragments_covered: u64,
+    /// Fragments the fragment shader ran on.
+    pub fragments_shaded: u64,
+    /// Fragments discarded by the shader.
+    pub fragments_discarded: u64,
+    /// Fragments that failed the stencil test.
+    pub stencil_failed: u64,
+    /// Fragments that failed the depth test.
+    pub depth_failed: u64,
+    /// Fragments that reached the colour targets.
+    pub fragments_written: u64,
+}
+
+impl RasterStats {
+    pub(crate) fn add(&mut self, o: &RasterStats) {
+        self.quads += o.quads;
+        self.fragments_covered += o.fragments_covered;
+        self.fragments_shaded += o.fragments_shaded;
+        self.fragments_discarded += o.fragments_discarded;
+        self.stencil_failed += o.stencil_failed;
+        self.depth_failed += o.depth_failed;
+        self.fragments_written += o.fragments_written;
+    }
+}
+
+/// Rasterizes one primitive into one tile.
+pub(crate) fn rasterize<FS: FragmentShader>(
+    fs: &FS,
+    be: &BackEnd,
+    prim: &RasterPrim<FS::Varyings>,
+    tile: &mut TileTargets,
+    stats: &mut RasterStats,
+) {
+    let x0 = prim.bbox[0].max(tile.x0);
+    let y0 = prim.bbox[1].max(tile.y0);
+    let x1 = prim.bbox[2].min(tile.x0 + TILE_SIZE as i32);
+    let y1 = prim.bbox[3].min(tile.y0 + TILE_SIZE as i32);
+    if x0 >= x1 || y0 >= y1 {
+        return;
+    }
+    let e = &prim.edges;
+    let step_x: [i64; 3] = std::array::from_fn(|i| e[i].a * SUBPIXEL);
+    let step_y: [i64; 3] = std::array::from_fn(|i| e[i].b * SUBPIXEL);
+    let mut by = y0 & !(BLOCK - 1);
+    while by < y1 {
+        let mut bx = x0 & !(BLOCK - 1);
+        while bx < x1 {
+            if !block_outside(e, bx, by, BLOCK) {
+                let full = block_inside(e, bx, by, BLOCK);
+                let qy_start = by.max(y0) & !1;
+                let qy_end = (by + BLOCK).min(y1);
+                let qx_start = bx.max(x0) & !1;
+                let qx_end = (bx + BLOCK).min(x1);
+                let mut qy = qy_start;
+                while qy < qy_end {
+                    let row: [i64; 3] = std::array::from_fn(|i| e[i].at_pixel(qx_start, qy));
+                    let mut ev = row;
+                    let mut qx = qx_start;
+                    while qx < qx_end {
+                        // Edge values at the four lanes.
+                        let lane_e = |i: usize| -> [i64; 4] {
+                            [
+                                ev[i],
+                                ev[i] + step_x[i],
+                                ev[i] + step_y[i],
+                                ev[i] + step_x[i] + step_y[i],
+                            ]
+                        };
+                        let e0 = lane_e(0);
+                        let e1 = lane_e(1);
+                        let e2 = lane_e(2);
+                        let mut mask = 0u8;
+                        for l in 0..4 {
+                            let px = qx + (l as i32 & 1);
+                            let py = qy + (l as i32 >> 1);
+                            let in_rect = px >= x0 && px < x1 && py >= y0 && py < y1;
+                            let covered = full
+                                || (e0[l] >= e[0].min && e1[l] >= e[1].min && e2[l] >= e[2].min);
+                            if in_rect && covered {
+                                mask |= 1 << l;
+                            }
+                        }
+                        if mask != 0 {
+                            shade_quad(fs, be, prim, tile, qx, qy, mask, &e0, &e2, stats);
+                        }
+                        for i in 0..3 {
+                            ev[i] += 2 * step_x[i];
+                        }
+                        qx += 2;
+                    }
+                    qy += 2;
+                }
+            }
+            bx += BLOCK;
+        }
+        by += BLOCK;
+    }
+}
+
+/// Interpolates, tests, shades and merges one 2x2 quad.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn shade_quad<FS: FragmentShader>(
+    fs: &FS,
+    be: &BackEnd,
+    prim: &RasterPrim<FS::Varyings>,
+    tile: &mut TileTargets,
+    qx: i32,
+    qy: i32,
+    coverage: u8,
+    e_ab: &[i64; 4],
+    e_ca: &[i64; 4],
+    stats: &mut RasterStats,
+) {
+    stats.quads += 1;
+    stats.fragments_covered += coverage.count_ones() as u64;
+    let [za, zb, zc] = prim.z;
+    let [iwa, iwb, iwc] = prim.inv_w;
+    let [va, vb, vc] = &prim.var;
+    let mut quad = Quad {
+        varyings: [FS::Varyings::default(); 4],
+        depth: [0.0; 4],
+        inv_w: [0.0; 4],
+        barycentric: [Vec3::ZERO; 4],
+        x: qx as u32,
+        y: qy as u32,
+        coverage,
+        front_facing: prim.front,
+        primitive_id: prim.prim_id,
+    };
+    for l in 0..4 {
+        // Screen-space barycentrics from the exact edge functions.
+        let lb = e_ca[l] as f32 * prim.inv_area;
+        let lc = e_ab[l] as f32 * prim.inv_area;
+        let la = 1.0 - lb - lc;
+        let z = za + lb * (zb - za) + lc * (zc - za);
+        // Perspective correction: interpolate 1/w linearly, then divide.
+        let iw = la * iwa + lb * iwb + lc * iwc;
+        let r = 1.0 / iw;
+        let pb = lb * iwb * r;
+        let pc = lc * iwc * r;
+        quad.depth[l] = z.clamp(be.zmin, be.zmax);
+        quad.inv_w[l] = iw;
+        quad.barycentric[l] = Vec3::new(1.0 - pb - pc, pb, pc);
+        quad.varyings[l] = FS::Varyings::interpolate(
+            va,
+            vb,
+            vc,
+            &Weights {
+                perspective: (pb, pc),
+                linear: (lb, lc),
+            },
+        );
+    }
+
+    let base = ((qy - tile.y0) as usize) * TILE_SIZE as usize + (qx - tile.x0) as usize;
+    let lane_index = |l: usize| base + (l >> 1) * TILE_SIZE as usize + (l & 1);
+
+    // Early tests: decide which lanes are shaded.
+    let mut live = coverage;
+    let mut stencil_pass = coverage;
+    if be.early && (be.depth.is_some() || be.stencil.is_some()) {
+        for l in 0..4 {
+            if live & (1 << l) == 0 {
+                continue;
+            }
+            let idx = lane_index(l);
+            if !test_lane(be, prim.front, tile, idx, quad.depth[l], true, stats) {
+                live &= !(1 << l);
+                stencil_pass &= !(1 << l);
+            }
+        }
+    }
+    if live == 0 {
+        return;
+    }
+    let _ = stencil_pass;
+
+    for l in 0..4 {
+        if live & (1 << l) == 0 {
+            continue;
+        }
+        stats.fragments_shaded += 1;
+        let frag = Fragment::new(&quad, l);
+        let Some(out) = fs.shade(&frag) else {
+            stats.fragments_discarded += 1;
+            continue;
+        };
+        let idx = lane_index(l);
+        let z = match out.depth() {
+            Some(d) if FS::WRITES_DEPTH => {
+                if d.is_nan() {
+                    be.zmin
+                } else {
+                    d.clamp(be.zmin, be.zmax)
+                }
+            }
+            _ => quad.depth[l],
+        };
+        if !be.early && (be.depth.is_some() || be.stencil.is_some())
+            && !test_lane(be, prim.front, tile, idx, z, false, stats)
+        {
+            continue;
+        }
+        // Passed: stencil pass op and depth write.
+        if let (Some(st), Some(s)) = (&be.stencil, tile.stencil.as_deref_mut()) {
+            let face = if prim.front || !prim.is_triangle { &st.front } else { &st.back };
+            s[idx] = stencil_write(st, face.pass_op, s[idx]);
+        }
+        if let (Some(dc), Some(d)) = (&be.depth, tile.depth.as_deref_mut()) {
+            if dc.write {
+                d[idx] = dc.format.quantize(z);
+            }
+        }
+        stats.fragments_written += 1;
+        let n = FS::Output::TARGETS.min(be.targets.len());
+        for t in 0..n {
+            let tc = &be.targets[t];
+            if tc.mask == 0 {
+                continue;
+            }
+            let bpp = tc.format.bytes_per_pixel();
+            let px = &mut tile.colors[t][idx * bpp..idx * bpp + bpp];
+            let mut src = out.color(t);
+            if tc.format.is_normalized() {
+                src = src.clamp(Vec4::ZERO, Vec4::ONE);
+            }
+            let result = match &tc.blend {
+                None if tc.mask == 15 => src,
+                None => apply_write_mask(tc.mask, src, tc.format.decode(px)),
+                Some(b) => {
+                    let dst = tc.format.decode(px);
+                    let r = blend(b, src, dst, tc.constant);
+                    if tc.mask == 15 {
+                        r
+                    } else {
+                        apply_write_mask(tc.mask, r, dst)
+                    }
+                }
+            };
+            tc.format.encode(result, px);
+        }
+    }
+}
+
+/// Stencil and depth tests of one lane. Failing ops (stencil fail, depth fail) are applied
+/// here; the pass op and depth write are applied by the caller once the fragment survives.
+#[inline(always)]
+fn test_lane(
+    be: &BackEnd,
+    front: bool,
+    tile: &mut TileTargets,
+    idx: usize,
+    z: f32,
+    _early: bool,
+    stats: &mut RasterStats,
+) -> bool {
+    if let (Some(st), Some(s)) = (&be.stencil, tile.stencil.as_deref_mut()) {
+        let face = if front { &st.front } else { &st.back };
+        let stored = s[idx];
+        if !stencil_test(st, face, stored) {
+            s[idx] = stencil_write(st, face.fail_op, stored);
+            stats.stencil_failed += 1;
+            return false;
+        }
+        if let (Some(dc), Some(d)) = (&be.depth, tile.depth.as_deref()) {
+            if !depth_test(dc.compare, dc.format.quantize(z), d[idx]) {
+                s[idx] = stencil_write(st, face.depth_fail_op, stored);
+                stats.depth_failed += 1;
+                return false;
+            }
+        }
+        return true;
+    }
+    if let (Some(dc), Some(d)) = (&be.depth, tile.depth.as_deref()) {
+        if !depth_test(dc.compare, dc.format.quantize(z), d[idx]) {
+            stats.depth_failed += 1;
+            return false;
+        }
+    }
+    true
+}
+
+/// The tile (x, y) origin in pixels of tile index `t`.
+pub(crate) fn tile_origin(t: usize, tiles_x: u32) -> (i32, i32) {
+    let tx = (t as u32 % tiles_x) << TILE_SHIFT;
+    let ty = (t as u32 / tiles_x) << TILE_SHIFT;
+    (tx as i32, ty as i32)
+}

@@ -1,0 +1,301 @@
+//! Texel formats of render targets and textures, and their encode/decode rules.
+//!
+//! Stage: resources. Every format converts to and from linear `Vec4` here, in one place:
+//! unorm is `round(clamp(x, 0, 1) * 255)` (Vulkan's float-to-unorm rule), sRGB follows the
+//! sRGB transfer function (IEC 61966-2-1) so that blending happens in linear space, and half
+//! floats round to nearest even.
+use glam::Vec4;
+use std::sync::OnceLock;
+
+/// Formats of colour render targets.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ColorFormat {
+    /// One 8-bit unorm channel.
+    R8Unorm,
+    /// Two 8-bit unorm channels.
+    Rg8Unorm,
+    /// Four 8-bit unorm channels.
+    Rgba8Unorm,
+    /// Four 8-bit channels, RGB sRGB-encoded, alpha linear. Blending happens in linear space.
+    Rgba8Srgb,
+    /// One half-float channel.
+    R16Float,
+    /// Four half-float channels (HDR).
+    Rgba16Float,
+    /// One 32-bit float channel.
+    R32Float,
+    /// Four 32-bit float channels.
+    Rgba32Float,
+}
+
+impl ColorFormat {
+    /// Bytes per pixel.
+    pub const fn bytes_per_pixel(self) -> usize {
+        match self {
+            ColorFormat::R8Unorm => 1,
+            ColorFormat::Rg8Unorm | ColorFormat::R16Float => 2,
+            ColorFormat::Rgba8Unorm | ColorFormat::Rgba8Srgb | ColorFormat::R32Float => 4,
+            ColorFormat::Rgba16Float => 8,
+            ColorFormat::Rgba32Float => 16,
+        }
+    }
+
+    /// Number of channels stored.
+    pub const fn channels(self) -> usize {
+        match self {
+            ColorFormat::R8Unorm | ColorFormat::R16Float | ColorFormat::R32Float => 1,
+            ColorFormat::Rg8Unorm => 2,
+            _ => 4,
+        }
+    }
+
+    /// Whether values are clamped to [0, 1] (fixed-point formats).
+    pub const fn is_normalized(self) -> bool {
+        matches!(
+            self,
+            ColorFormat::R8Unorm
+                | ColorFormat::Rg8Unorm
+                | ColorFormat::Rgba8Unorm
+                | ColorFormat::Rgba8Srgb
+        )
+    }
+
+    /// Decodes one stored pixel to linear RGBA (missing channels read as 0, alpha as 1).
+    #[inline]
+    pub fn decode(self, px: &[u8]) -> Vec4 {
+        match self {
+            ColorFormat::R8Unorm => Vec4::new(unorm8_to_f32(px[0]), 0.0, 0.0, 1.0),
+            ColorFormat::Rg8Unorm => {
+                Vec4::new(unorm8_to_f32(px[0]), unorm8_to_f32(px[1]), 0.0, 1.0)
+            }
+            ColorFormat::Rgba8Unorm => Vec4::new(
+                unorm8_to_f32(px[0]),
+                unorm8_to_f32(px[1]),
+                unorm8_to_f32(px[2]),
+                unorm8_to_f32(px[3]),
+            ),
+            ColorFormat::Rgba8Srgb => {
+                let lut = srgb_decode_lut();
+                Vec4::new(
+                    lut[px[0] as usize],
+                    lut[px[1] as usize],
+                    lut[px[2] as usize],
+                    unorm8_to_f32(px[3]),
+                )
+            }
+            ColorFormat::R16Float => Vec4::new(half_at(px, 0), 0.0, 0.0, 1.0),
+            ColorFormat::Rgba16Float => Vec4::new(
+                half_at(px, 0),
+                half_at(px, 1),
+                half_at(px, 2),
+                half_at(px, 3),
+            ),
+            ColorFormat::R32Float => Vec4::new(f32_at(px, 0), 0.0, 0.0, 1.0),
+            ColorFormat::Rgba32Float => {
+                Vec4::new(f32_at(px, 0), f32_at(px, 1), f32_at(px, 2), f32_at(px, 3))
+            }
+        }
+    }
+
+    /// Encodes linear RGBA into one stored pixel (`px.len() == bytes_per_pixel`).
+    #[inline]
+    pub fn encode(self, c: Vec4, px: &mut [u8]) {
+        match self {
+            ColorFormat::R8Unorm => px[0] = f32_to_unorm8(c.x),
+            ColorFormat::Rg8Unorm => {
+                px[0] = f32_to_unorm8(c.x);
+                px[1] = f32_to_unorm8(c.y);
+            }
+            ColorFormat::Rgba8Unorm => {
+                px[0] = f32_to_unorm8(c.x);
+                px[1] = f32_to_unorm8(c.y);
+                px[2] = f32_to_unorm8(c.z);
+                px[3] = f32_to_unorm8(c.w);
+            }
+            ColorFormat::Rgba8Srgb => {
+                px[0] = f32_to_unorm8(linear_to_srgb(c.x));
+                px[1] = f32_to_unorm8(linear_to_srgb(c.y));
+                px[2] = f32_to_unorm8(linear_to_srgb(c.z));
+                px[3] = f32_to_unorm8(c.w);
+            }
+            ColorFormat::R16Float => put_half(px, 0, c.x),
+            ColorFormat::Rgba16Float => {
+                for (i, v) in c.to_array().into_iter().enumerate() {
+                    put_half(px, i, v);
+                }
+            }
+            ColorFormat::R32Float => px[..4].copy_from_slice(&c.x.to_le_bytes()),
+            ColorFormat::Rgba32Float => {
+                for (i, v) in c.to_array().into_iter().enumerate() {
+                    px[i * 4..i * 4 + 4].copy_from_slice(&v.to_le_bytes());
+                }
+            }
+        }
+    }
+}
+
+/// Formats of depth-stencil buffers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum DepthFormat {
+    /// 32-bit float depth, no stencil.
+    D32Float,
+    /// 24-bit unorm depth with an 8-bit stencil.
+    D24UnormS8Uint,
+    /// 32-bit float depth with an 8-bit stencil.
+    D32FloatS8Uint,
+}
+
+impl DepthFormat {
+    /// Whether the format has a stencil aspect.
+    pub const fn has_stencil(self) -> bool {
+        !matches!(self, DepthFormat::D32Float)
+    }
+
+    /// The minimum resolvable depth difference `r` of the depth bias formula (Vulkan
+    /// `depthBiasConstantFactor * r`) for a primitive whose largest depth is `max_z`.
+    pub fn bias_unit(self, max_z: f32) -> f32 {
+        match self {
+            DepthFormat::D24UnormS8Uint => 1.0 / 16_777_216.0,
+            _ => {
+                // Float: 2^(e - 23), e = exponent of the largest |z| of the primitive.
+                let e = if max_z > 0.0 {
+                    max_z.log2().floor()
+                } else {
+                    -126.0
+                };
+                (e - 23.0).exp2()
+            }
+        }
+    }
+
+    /// Quantizes a window depth in [0, 1] to the stored 32-bit key. Keys of one format compare
+    /// in the same order as the depths they hold (float bits of non-negative values are ordered).
+    #[inline(always)]
+    pub fn quantize(self, z: f32) -> u32 {
+        let z = if z > 0.0 { z.min(1.0) } else { 0.0 };
+        match self {
+            DepthFormat::D24UnormS8Uint => (z as f64 * 16_777_215.0).round() as u32,
+            _ => z.to_bits(),
+        }
+    }
+
+    /// The depth value a stored key represents.
+    #[inline]
+    pub fn dequantize(self, key: u32) -> f32 {
+        match self {
+            DepthFormat::D24UnormS8Uint => key as f32 / 16_777_215.0,
+            _ => f32::from_bits(key),
+        }
+    }
+}
+
+/// `x / 255`.
+#[inline(always)]
+pub fn unorm8_to_f32(x: u8) -> f32 {
+    x as f32 * (1.0 / 255.0)
+}
+
+/// Float to 8-bit unorm: clamp to [0, 1], scale by 255, round to nearest (NaN becomes 0).
+#[inline(always)]
+pub fn f32_to_unorm8(x: f32) -> u8 {
+    // `as u8` saturates and maps NaN to 0.
+    (x.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
+}
+
+/// The sRGB electro-optical transfer function: encoded [0, 1] to linear.
+#[inline]
+pub fn srgb_to_linear(s: f32) -> f32 {
+    if s <= 0.04045 {
+        s / 12.92
+    } else {
+        ((s + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// The inverse: linear [0, 1] to sRGB-encoded.
+#[inline]
+pub fn linear_to_srgb(l: f32) -> f32 {
+    if l.is_nan() || l <= 0.0 {
+        0.0
+    } else if l <= 0.003_130_8 {
+        l * 12.92
+    } else if l >= 1.0 {
+        1.0
+    } else {
+        1.055 * l.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+/// Linear values of the 256 sRGB-encoded bytes.
+pub fn srgb_decode_lut() -> &'static [f32; 256] {
+    static LUT: OnceLock<[f32; 256]> = OnceLock::new();
+    LUT.get_or_init(|| std::array::from_fn(|i| srgb_to_linear(i as f32 / 255.0)))
+}
+
+#[inline]
+fn half_at(px: &[u8], i: usize) -> f32 {
+    half::f16::from_le_bytes([px[i * 2], px[i * 2 + 1]]).to_f32()
+}
+
+#[inline]
+fn put_half(px: &mut [u8], i: usize, v: f32) {
+    px[i * 2..i * 2 + 2].copy_from_slice(&half::f16::from_f32(v).to_le_bytes());
+}
+
+#[inline]
+fn f32_at(px: &[u8], i: usize) -> f32 {
+    f32::from_le_bytes([px[i * 4], px[i * 4 + 1], px[i * 4 + 2], px[i * 4 + 3]])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn srgb_round_trip_is_exact_for_every_byte() {
+        for b in 0..=255u8 {
+            let lin = srgb_decode_lut()[b as usize];
+            assert_eq!(f32_to_unorm8(linear_to_srgb(lin)), b, "byte {b}");
+        }
+    }
+
+    #[test]
+    fn unorm_rounds_to_nearest_and_clamps() {
+        assert_eq!(f32_to_unorm8(0.5), 128);
+        assert_eq!(f32_to_unorm8(127.4 / 255.0), 127);
+        assert_eq!(f32_to_unorm8(-3.0), 0);
+        assert_eq!(f32_to_unorm8(7.0), 255);
+        assert_eq!(f32_to_unorm8(f32::NAN), 0);
+    }
+
+    #[test]
+    fn every_format_round_trips_representable_values() {
+        let c = Vec4::new(0.25, 0.5, 0.75, 1.0);
+        for f in [
+            ColorFormat::Rgba8Unorm,
+            ColorFormat::Rgba16Float,
+            ColorFormat::Rgba32Float,
+        ] {
+            let mut px = vec![0u8; f.bytes_per_pixel()];
+            f.encode(c, &mut px);
+            let d = f.decode(&px);
+            assert!((d - c).abs().max_element() <= 0.5 / 255.0 + 1e-6, "{f:?}: {d}");
+        }
+        let mut px = [0u8; 1];
+        ColorFormat::R8Unorm.encode(c, &mut px);
+        assert_eq!(ColorFormat::R8Unorm.decode(&px), Vec4::new(64.0 / 255.0, 0.0, 0.0, 1.0));
+    }
+
+    #[test]
+    fn depth_keys_preserve_order() {
+        for f in [DepthFormat::D32Float, DepthFormat::D24UnormS8Uint] {
+            let zs = [0.0f32, 1e-7, 0.25, 0.5, 0.999_999, 1.0];
+            for w in zs.windows(2) {
+                assert!(f.quantize(w[0]) <= f.quantize(w[1]));
+            }
+            assert_eq!(f.quantize(-1.0), f.quantize(0.0));
+            assert_eq!(f.quantize(2.0), f.quantize(1.0));
+        }
+        assert_eq!(DepthFormat::D24UnormS8Uint.quantize(1.0), 16_777_215);
+    }
+}

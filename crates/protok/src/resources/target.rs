@@ -1,0 +1,370 @@
+//! Render targets and depth-stencil buffers, stored in screen tiles.
+//!
+//! Stage: targets (written by the merge stage). Pixels are kept tile by tile
+//! ([`TILE_SIZE`]² pixels per tile, row-major inside a tile) so that each worker thread owns
+//! whole tiles of every bound target as disjoint slices: the back end runs tiles in parallel
+//! without locks and without `unsafe`. Read back converts to ordinary row-major images.
+use crate::error::{Error, Result};
+use crate::resources::format::{f32_to_unorm8, linear_to_srgb, ColorFormat, DepthFormat};
+use glam::Vec4;
+use std::path::Path;
+
+/// Side of a screen tile in pixels. 64x64 RGBA8 colour plus 32-bit depth is 32 KiB: a tile's
+/// working set stays in L2.
+pub const TILE_SIZE: u32 = 64;
+/// `log2(TILE_SIZE)`.
+pub const TILE_SHIFT: u32 = 6;
+/// Pixels per tile.
+pub const TILE_PIXELS: usize = (TILE_SIZE * TILE_SIZE) as usize;
+
+/// The largest width or height of a target (as Vulkan's `maxFramebufferWidth` of most GPUs).
+pub const MAX_TARGET_DIMENSION: u32 = 16_384;
+
+/// Tiled layout shared by colour and depth-stencil targets.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TileGrid {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Tiles per row.
+    pub tiles_x: u32,
+    /// Tile rows.
+    pub tiles_y: u32,
+}
+
+impl TileGrid {
+    pub(crate) fn new(what: &'static str, width: u32, height: u32) -> Result<Self> {
+        if width == 0 || height == 0 {
+            return Err(Error::InvalidSize {
+                what,
+                width,
+                height,
+                why: "width and height must be at least 1".into(),
+            });
+        }
+        if width > MAX_TARGET_DIMENSION || height > MAX_TARGET_DIMENSION {
+            return Err(Error::InvalidSize {
+                what,
+                width,
+                height,
+                why: format!("the largest supported dimension is {MAX_TARGET_DIMENSION}"),
+            });
+        }
+        Ok(TileGrid {
+            width,
+            height,
+            tiles_x: width.div_ceil(TILE_SIZE),
+            tiles_y: height.div_ceil(TILE_SIZE),
+        })
+    }
+
+    /// Number of tiles.
+    pub fn tile_count(&self) -> usize {
+        (self.tiles_x * self.tiles_y) as usize
+    }
+
+    /// Index of pixel (x, y) in tiled storage.
+    #[inline(always)]
+    pub fn index(&self, x: u32, y: u32) -> usize {
+        let tile = (y >> TILE_SHIFT) * self.tiles_x + (x >> TILE_SHIFT);
+        tile as usize * TILE_PIXELS
+            + ((y & (TILE_SIZE - 1)) * TILE_SIZE + (x & (TILE_SIZE - 1))) as usize
+    }
+}
+
+/// A colour render target (also readable as a texture by a later pass).
+#[derive(Clone, Debug)]
+pub struct ColorTarget {
+    pub(crate) grid: TileGrid,
+    pub(crate) format: ColorFormat,
+    pub(crate) data: Vec<u8>,
+}
+
+impl ColorTarget {
+    /// Allocates a target cleared to transparent black.
+    ///
+    /// ```
+    /// use protok::{ColorTarget, ColorFormat};
+    /// let t = ColorTarget::new(320, 240, ColorFormat::Rgba8Unorm).unwrap();
+    /// assert_eq!((t.width(), t.height()), (320, 240));
+    /// assert!(ColorTarget::new(0, 10, ColorFormat::Rgba8Unorm).is_err());
+    /// ```
+    pub fn new(width: u32, height: u32, format: ColorFormat) -> Result<Self> {
+        let grid = TileGrid::new("colour target", width, height)?;
+        let bytes = grid.tile_count() * TILE_PIXELS * format.bytes_per_pixel();
+        Ok(ColorTarget {
+            grid,
+            format,
+            data: vec![0; bytes],
+        })
+    }
+
+    /// Width in pixels.
+    pub fn width(&self) -> u32 {
+        self.grid.width
+    }
+    /// Height in pixels.
+    pub fn height(&self) -> u32 {
+        self.grid.height
+    }
+    /// The pixel format.
+    pub fn format(&self) -> ColorFormat {
+        self.format
+    }
+    /// The tile layout.
+    pub fn grid(&self) -> TileGrid {
+        self.grid
+    }
+
+    /// Fills every pixel with `color` (linear; encoded by the format).
+    pub fn clear(&mut self, color: Vec4) {
+        let bpp = self.format.bytes_per_pixel();
+        let mut px = [0u8; 16];
+        self.format.encode(color, &mut px[..bpp]);
+        for chunk in self.data.chunks_exact_mut(bpp) {
+            chunk.copy_from_slice(&px[..bpp]);
+        }
+    }
+
+    /// The stored bytes of pixel (x, y) (row 0 is the top of the image).
+    pub fn pixel_bytes(&self, x: u32, y: u32) -> &[u8] {
+        let bpp = self.format.bytes_per_pixel();
+        let i = self.grid.index(x, y) * bpp;
+        &self.data[i..i + bpp]
+    }
+
+    /// Pixel (x, y) decoded to linear RGBA. Panics if (x, y) is outside the target.
+    pub fn pixel(&self, x: u32, y: u32) -> Vec4 {
+        assert!(x < self.width() && y < self.height(), "pixel ({x}, {y}) outside the target");
+        self.format.decode(self.pixel_bytes(x, y))
+    }
+
+    /// Pixel (x, y) decoded, with out-of-range coordinates clamped to the edge.
+    #[inline]
+    pub fn texel_clamped(&self, x: i32, y: i32) -> Vec4 {
+        let x = x.clamp(0, self.width() as i32 - 1) as u32;
+        let y = y.clamp(0, self.height() as i32 - 1) as u32;
+        self.format.decode(self.pixel_bytes(x, y))
+    }
+
+    /// All pixels decoded to linear RGBA, row-major from the top row.
+    pub fn read_linear(&self) -> Vec<Vec4> {
+        let mut out = Vec::with_capacity((self.width() * self.height()) as usize);
+        for y in 0..self.height() {
+            for x in 0..self.width() {
+                out.push(self.format.decode(self.pixel_bytes(x, y)));
+            }
+        }
+        out
+    }
+
+    /// The image as 8-bit RGBA, row-major from the top row. 8-bit formats give their stored
+    /// bytes (sRGB stays sRGB-encoded); float formats are clamped to [0, 1] and sRGB-encoded,
+    /// the display convention for linear HDR values.
+    pub fn read_rgba8(&self) -> Vec<u8> {
+        let mut out = Vec::with_capacity((self.width() * self.height() * 4) as usize);
+        for y in 0..self.height() {
+            for x in 0..self.width() {
+                let b = self.pixel_bytes(x, y);
+                match self.format {
+                    ColorFormat::Rgba8Unorm | ColorFormat::Rgba8Srgb => out.extend_from_slice(b),
+                    ColorFormat::R8Unorm => out.extend_from_slice(&[b[0], 0, 0, 255]),
+                    ColorFormat::Rg8Unorm => out.extend_from_slice(&[b[0], b[1], 0, 255]),
+                    _ => {
+                        let c = self.format.decode(b);
+                        out.extend_from_slice(&[
+                            f32_to_unorm8(linear_to_srgb(c.x)),
+                            f32_to_unorm8(linear_to_srgb(c.y)),
+                            f32_to_unorm8(linear_to_srgb(c.z)),
+                            f32_to_unorm8(c.w),
+                        ]);
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// Saves as an 8-bit RGBA PNG (see [`ColorTarget::read_rgba8`] for the conversion).
+    pub fn save_png(&self, path: impl AsRef<Path>) -> Result<()> {
+        save_png_rgba8(path.as_ref(), self.width(), self.height(), &self.read_rgba8())
+    }
+
+    /// Saves as a linear 32-bit float RGBA OpenEXR file. Fixed-point formats are decoded first
+    /// (sRGB to linear).
+    pub fn save_exr(&self, path: impl AsRef<Path>) -> Result<()> {
+        save_exr_linear(path.as_ref(), self.width(), self.height(), &self.read_linear())
+    }
+}
+
+/// Writes row-major RGBA8 pixels to a PNG file.
+pub fn save_png_rgba8(path: &Path, width: u32, height: u32, rgba: &[u8]) -> Result<()> {
+    image::save_buffer(path, rgba, width, height, image::ColorType::Rgba8).map_err(|e| Error::Io {
+        path: path.display().to_string(),
+        message: format!("cannot write PNG: {e}"),
+    })
+}
+
+/// Writes row-major linear RGBA pixels to an OpenEXR file (32-bit float channels).
+pub fn save_exr_linear(path: &Path, width: u32, height: u32, px: &[Vec4]) -> Result<()> {
+    let w = width as usize;
+    exr::prelude::write_rgba_file(path, w, height as usize, |x, y| {
+        let c = px[y * w + x];
+        (c.x, c.y, c.z, c.w)
+    })
+    .map_err(|e| Error::Io {
+        path: path.display().to_string(),
+        message: format!("cannot write EXR: {e}"),
+    })
+}
+
+/// A depth buffer with an optional stencil aspect (also usable as a shadow map).
+#[derive(Clone, Debug)]
+pub struct DepthStencilTarget {
+    pub(crate) grid: TileGrid,
+    pub(crate) format: DepthFormat,
+    /// Depth keys ([`DepthFormat::quantize`]), tiled.
+    pub(crate) depth: Vec<u32>,
+    /// Stencil values, tiled (empty without a stencil aspect).
+    pub(crate) stencil: Vec<u8>,
+}
+
+impl DepthStencilTarget {
+    /// Allocates a buffer with depth 1.0 and stencil 0.
+    ///
+    /// ```
+    /// use protok::{DepthStencilTarget, DepthFormat};
+    /// let d = DepthStencilTarget::new(64, 64, DepthFormat::D24UnormS8Uint).unwrap();
+    /// assert_eq!(d.depth(3, 4), 1.0);
+    /// assert_eq!(d.stencil(3, 4), 0);
+    /// ```
+    pub fn new(width: u32, height: u32, format: DepthFormat) -> Result<Self> {
+        let grid = TileGrid::new("depth-stencil target", width, height)?;
+        let n = grid.tile_count() * TILE_PIXELS;
+        Ok(DepthStencilTarget {
+            grid,
+            format,
+            depth: vec![format.quantize(1.0); n],
+            stencil: if format.has_stencil() { vec![0; n] } else { Vec::new() },
+        })
+    }
+
+    /// Width in pixels.
+    pub fn width(&self) -> u32 {
+        self.grid.width
+    }
+    /// Height in pixels.
+    pub fn height(&self) -> u32 {
+        self.grid.height
+    }
+    /// The format.
+    pub fn format(&self) -> DepthFormat {
+        self.format
+    }
+    /// The tile layout.
+    pub fn grid(&self) -> TileGrid {
+        self.grid
+    }
+
+    /// Sets every depth value (clamped to [0, 1]).
+    pub fn clear_depth(&mut self, z: f32) {
+        let k = self.format.quantize(z);
+        self.depth.fill(k);
+    }
+
+    /// Sets every stencil value (no effect without a stencil aspect).
+    pub fn clear_stencil(&mut self, s: u8) {
+        self.stencil.fill(s);
+    }
+
+    /// Depth at pixel (x, y). Panics if outside the target.
+    pub fn depth(&self, x: u32, y: u32) -> f32 {
+        assert!(x < self.width() && y < self.height(), "pixel ({x}, {y}) outside the target");
+        self.format.dequantize(self.depth[self.grid.index(x, y)])
+    }
+
+    /// Stored depth at an integer texel, coordinates clamped to the edge (shadow-map fetch).
+    #[inline]
+    pub fn depth_clamped(&self, x: i32, y: i32) -> f32 {
+        let x = x.clamp(0, self.width() as i32 - 1) as u32;
+        let y = y.clamp(0, self.height() as i32 - 1) as u32;
+        self.format.dequantize(self.depth[self.grid.index(x, y)])
+    }
+
+    /// Stencil at pixel (x, y) (0 without a stencil aspect).
+    pub fn stencil(&self, x: u32, y: u32) -> u8 {
+        assert!(x < self.width() && y < self.height(), "pixel ({x}, {y}) outside the target");
+        if self.stencil.is_empty() {
+            0
+        } else {
+            self.stencil[self.grid.index(x, y)]
+        }
+    }
+
+    /// All depth values, row-major from the top row.
+    pub fn read_depth(&self) -> Vec<f32> {
+        let mut out = Vec::with_capacity((self.width() * self.height()) as usize);
+        for y in 0..self.height() {
+            for x in 0..self.width() {
+                out.push(self.format.dequantize(self.depth[self.grid.index(x, y)]));
+            }
+        }
+        out
+    }
+
+    /// All stencil values, row-major from the top row (zeros without a stencil aspect).
+    pub fn read_stencil(&self) -> Vec<u8> {
+        let mut out = Vec::with_capacity((self.width() * self.height()) as usize);
+        for y in 0..self.height() {
+            for x in 0..self.width() {
+                out.push(self.stencil(x, y));
+            }
+        }
+        out
+    }
+
+    /// Saves depth as a linear single-value EXR (R = G = B = depth).
+    pub fn save_depth_exr(&self, path: impl AsRef<Path>) -> Result<()> {
+        let px: Vec<Vec4> = self
+            .read_depth()
+            .into_iter()
+            .map(|d| Vec4::new(d, d, d, 1.0))
+            .collect();
+        save_exr_linear(path.as_ref(), self.width(), self.height(), &px)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tiled_index_is_a_bijection() {
+        let g = TileGrid::new("t", 130, 70).unwrap();
+        let mut seen = vec![false; g.tile_count() * TILE_PIXELS];
+        for y in 0..g.height {
+            for x in 0..g.width {
+                let i = g.index(x, y);
+                assert!(!seen[i]);
+                seen[i] = true;
+            }
+        }
+    }
+
+    #[test]
+    fn absurd_sizes_are_errors() {
+        assert!(ColorTarget::new(0, 1, ColorFormat::R8Unorm).is_err());
+        let e = ColorTarget::new(100_000, 2, ColorFormat::R8Unorm).unwrap_err();
+        assert!(e.to_string().contains("100000x2"), "{e}");
+    }
+
+    #[test]
+    fn clear_and_read_back() {
+        let mut t = ColorTarget::new(70, 3, ColorFormat::Rgba8Unorm).unwrap();
+        t.clear(Vec4::new(1.0, 0.5, 0.0, 1.0));
+        let px = t.read_rgba8();
+        assert_eq!(px.len(), 70 * 3 * 4);
+        assert!(px.chunks(4).all(|p| p == [255, 128, 0, 255]));
+    }
+}

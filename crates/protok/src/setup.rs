@@ -1,0 +1,416 @@
+//! Primitive setup and binning: window coordinates, fixed-point edge functions, culling,
+//! depth bias, polygon mode, and the screen tiles each primitive touches.
+//!
+//! Stage: after clipping, before rasterization. Vertices are snapped to a grid of
+//! 1/[`SUBPIXEL`] pixel; every edge function is then exact 64-bit integer arithmetic, which is
+//! what makes shared edges watertight: a pixel centre on an edge shared by two triangles is
+//! owned by exactly one of them (the top-left rule, as in Direct3D 10 and Vulkan).
+//! Lines become parallelograms and points squares, so one rasterizer serves all primitives.
+use crate::clip::ClipVertex;
+use crate::pipeline::{ClipDepth, CullMode, DepthBias, FrontFace, PolygonMode, Viewport};
+use crate::resources::format::DepthFormat;
+use crate::resources::target::{TileGrid, TILE_SHIFT, TILE_SIZE};
+use crate::varyings::Varyings;
+
+/// Sub-pixel bits of the rasterizer's fixed-point grid.
+pub const SUBPIXEL_BITS: u32 = 8;
+/// Sub-pixel steps per pixel (256).
+pub const SUBPIXEL: i64 = 1 << SUBPIXEL_BITS;
+const HALF: i64 = SUBPIXEL / 2;
+
+/// A vertex in window coordinates (after the perspective divide and the viewport).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct WindowVertex<V> {
+    /// Pixels from the left.
+    pub x: f32,
+    /// Pixels from the top.
+    pub y: f32,
+    /// Window depth.
+    pub z: f32,
+    /// 1 / clip w.
+    pub inv_w: f32,
+    /// Varyings.
+    pub var: V,
+}
+
+/// An edge function `E(X, Y) = a*X + b*Y + c` over sub-pixel coordinates; a sample is inside
+/// when `E >= min` (`min` is 0 on top and left edges, 1 elsewhere: the top-left rule).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Edge {
+    /// Coefficient of X.
+    pub a: i64,
+    /// Coefficient of Y.
+    pub b: i64,
+    /// Constant.
+    pub c: i64,
+    /// Smallest inside value.
+    pub min: i64,
+}
+
+impl Edge {
+    /// The edge from `p` to `q` (sub-pixel coordinates) of a triangle with positive area.
+    #[inline]
+    fn new(p: (i64, i64), q: (i64, i64)) -> Edge {
+        let a = p.1 - q.1;
+        let b = q.0 - p.0;
+        let c = -(a * p.0 + b * p.1);
+        // Top edge: horizontal with the interior below; left edge: going up the screen
+        // (y decreasing) with this orientation. Top-left rule, Direct3D 10 / Vulkan.
+        let dy = q.1 - p.1;
+        let dx = q.0 - p.0;
+        let top_left = dy < 0 || (dy == 0 && dx > 0);
+        Edge {
+            a,
+            b,
+            c,
+            min: if top_left { 0 } else { 1 },
+        }
+    }
+
+    /// E at the centre of pixel (x, y).
+    #[inline(always)]
+    pub fn at_pixel(&self, x: i32, y: i32) -> i64 {
+        self.a * (x as i64 * SUBPIXEL + HALF) + self.b * (y as i64 * SUBPIXEL + HALF) + self.c
+    }
+}
+
+/// A primitive ready for rasterization: a triangle with positive area in sub-pixel space.
+#[derive(Clone, Copy, Debug)]
+pub struct RasterPrim<V> {
+    /// Edges a->b, b->c, c->a.
+    pub edges: [Edge; 3],
+    /// Pixel bounds `[x0, y0, x1, y1)` clipped to viewport, scissor and target.
+    pub bbox: [i32; 4],
+    /// `1 / (2 * area)` in sub-pixel units: E / (2 area) is a barycentric weight.
+    pub inv_area: f32,
+    /// Window depth at a, b, c (bias included).
+    pub z: [f32; 3],
+    /// 1/w at a, b, c.
+    pub inv_w: [f32; 3],
+    /// Varyings at a (the provoking vertex), b, c.
+    pub var: [V; 3],
+    /// Front-facing (always true for lines and points).
+    pub front: bool,
+    /// Triangle (false: a line or point expanded to triangles; it uses front stencil state).
+    pub is_triangle: bool,
+    /// Index of the primitive in its draw.
+    pub prim_id: u32,
+}
+
+/// Per-draw setup parameters.
+#[derive(Clone, Copy, Debug)]
+pub struct SetupState {
+    sx: f32,
+    ox: f32,
+    sy: f32,
+    oy: f32,
+    min_depth: f32,
+    max_depth: f32,
+    clip_depth: ClipDepth,
+    /// Pixel rectangle drawable: viewport ∩ scissor ∩ target, `[x0, y0, x1, y1)`.
+    pub rect: [i32; 4],
+    cull: CullMode,
+    front_face: FrontFace,
+    polygon_mode: PolygonMode,
+    bias: DepthBias,
+    depth_format: Option<DepthFormat>,
+    line_width: f32,
+    point_size: f32,
+}
+
+impl SetupState {
+    /// Builds the setup state of a draw.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        vp: &Viewport,
+        rect: [i32; 4],
+        clip_depth: ClipDepth,
+        cull: CullMode,
+        front_face: FrontFace,
+        polygon_mode: PolygonMode,
+        bias: DepthBias,
+        depth_format: Option<DepthFormat>,
+        line_width: f32,
+        point_size: f32,
+    ) -> Self {
+        SetupState {
+            sx: vp.width * 0.5,
+            ox: vp.x + vp.width * 0.5,
+            sy: vp.height * 0.5,
+            oy: vp.y + vp.height * 0.5,
+            min_depth: vp.min_depth,
+            max_depth: vp.max_depth,
+            clip_depth,
+            rect,
+            cull,
+            front_face,
+            polygon_mode,
+            bias,
+            depth_format,
+            line_width: line_width.max(0.0),
+            point_size: point_size.max(0.0),
+        }
+    }
+
+    /// Perspective divide and viewport transform (y grows down the image).
+    #[inline]
+    pub fn to_window<V: Copy>(&self, v: &ClipVertex<V>) -> WindowVertex<V> {
+        let iw = 1.0 / v.pos.w;
+        let xn = v.pos.x * iw;
+        let yn = v.pos.y * iw;
+        let zn = v.pos.z * iw;
+        let z01 = match self.clip_depth {
+            ClipDepth::ZeroToOne => zn,
+            ClipDepth::NegativeOneToOne => zn * 0.5 + 0.5,
+        };
+        WindowVertex {
+            x: self.ox + xn * self.sx,
+            y: self.oy - yn * self.sy,
+            z: self.min_depth + z01 * (self.max_depth - self.min_depth),
+            inv_w: iw,
+            var: v.var,
+        }
+    }
+
+    /// Sets up a clipped polygon (a convex fan, 3 or more vertices) as triangles, lines or
+    /// points according to the polygon mode, after culling.
+    pub fn polygon<V: Varyings>(
+        &self,
+        poly: &[WindowVertex<V>],
+        prim_id: u32,
+        out: &mut Vec<RasterPrim<V>>,
+    ) {
+        if poly.len() < 3 {
+            return;
+        }
+        // Orientation of the whole polygon (all fan triangles share it): shoelace formula.
+        let mut area = 0.0f64;
+        for i in 0..poly.len() {
+            let p = &poly[i];
+            let q = &poly[(i + 1) % poly.len()];
+            area += p.x as f64 * q.y as f64 - q.x as f64 * p.y as f64;
+        }
+        if area == 0.0 || !area.is_finite() {
+            return;
+        }
+        // y grows downward: a positive shoelace area is clockwise on screen.
+        let ccw_on_screen = area < 0.0;
+        let front = ccw_on_screen == (self.front_face == FrontFace::Ccw);
+        let culled = match self.cull {
+            CullMode::None => false,
+            CullMode::Front => front,
+            CullMode::Back => !front,
+            CullMode::FrontAndBack => true,
+        };
+        if culled {
+            return;
+        }
+        match self.polygon_mode {
+            PolygonMode::Fill => {
+                for i in 1..poly.len() - 1 {
+                    self.triangle([&poly[0], &poly[i], &poly[i + 1]], front, true, prim_id, out);
+                }
+            }
+            PolygonMode::Line => {
+                for i in 0..poly.len() {
+                    self.line(&poly[i], &poly[(i + 1) % poly.len()], prim_id, out);
+                }
+            }
+            PolygonMode::Point => {
+                for v in poly {
+                    self.point(v, prim_id, out);
+                }
+            }
+        }
+    }
+
+    /// Sets up one filled triangle (no culling: the caller decided the facing).
+    pub fn triangle<V: Varyings>(
+        &self,
+        v: [&WindowVertex<V>; 3],
+        front: bool,
+        is_triangle: bool,
+        prim_id: u32,
+        out: &mut Vec<RasterPrim<V>>,
+    ) {
+        let snap = |w: &WindowVertex<V>| {
+            (
+                (w.x * SUBPIXEL as f32).round() as i64,
+                (w.y * SUBPIXEL as f32).round() as i64,
+            )
+        };
+        let (pa, mut pb, mut pc) = (snap(v[0]), snap(v[1]), snap(v[2]));
+        let mut area2 = (pb.0 - pa.0) * (pc.1 - pa.1) - (pb.1 - pa.1) * (pc.0 - pa.0);
+        if area2 == 0 {
+            return;
+        }
+        let (a, mut b, mut c) = (v[0], v[1], v[2]);
+        if area2 < 0 {
+            std::mem::swap(&mut pb, &mut pc);
+            std::mem::swap(&mut b, &mut c);
+            area2 = -area2;
+        }
+        let minx = pa.0.min(pb.0).min(pc.0);
+        let maxx = pa.0.max(pb.0).max(pc.0);
+        let miny = pa.1.min(pb.1).min(pc.1);
+        let maxy = pa.1.max(pb.1).max(pc.1);
+        // Pixels whose centres can be inside: centre X = x*256 + 128.
+        let bbox = [
+            ((minx - HALF).div_euclid(SUBPIXEL) as i32).max(self.rect[0]),
+            ((miny - HALF).div_euclid(SUBPIXEL) as i32).max(self.rect[1]),
+            ((maxx - HALF).div_euclid(SUBPIXEL) as i32 + 1).min(self.rect[2]),
+            ((maxy - HALF).div_euclid(SUBPIXEL) as i32 + 1).min(self.rect[3]),
+        ];
+        if bbox[0] >= bbox[2] || bbox[1] >= bbox[3] {
+            return;
+        }
+        let mut z = [a.z, b.z, c.z];
+        if is_triangle && self.polygon_mode == PolygonMode::Fill {
+            let bias = self.depth_bias(a, b, c);
+            if bias != 0.0 {
+                for zi in z.iter_mut() {
+                    *zi += bias;
+                }
+            }
+        }
+        out.push(RasterPrim {
+            edges: [Edge::new(pa, pb), Edge::new(pb, pc), Edge::new(pc, pa)],
+            bbox,
+            inv_area: (1.0 / area2 as f64) as f32,
+            z,
+            inv_w: [a.inv_w, b.inv_w, c.inv_w],
+            var: [a.var, b.var, c.var],
+            front,
+            is_triangle,
+            prim_id,
+        });
+    }
+
+    /// `constant * r + slope * max(|dz/dx|, |dz/dy|)`, clamped (Vulkan depth bias).
+    fn depth_bias<V>(&self, a: &WindowVertex<V>, b: &WindowVertex<V>, c: &WindowVertex<V>) -> f32 {
+        let DepthBias {
+            constant,
+            slope,
+            clamp,
+        } = self.bias;
+        if constant == 0.0 && slope == 0.0 {
+            return 0.0;
+        }
+        let (x1, y1, z1) = (b.x - a.x, b.y - a.y, b.z - a.z);
+        let (x2, y2, z2) = (c.x - a.x, c.y - a.y, c.z - a.z);
+        let det = x1 * y2 - x2 * y1;
+        let m = if det != 0.0 {
+            let dzdx = (z1 * y2 - z2 * y1) / det;
+            let dzdy = (x1 * z2 - x2 * z1) / det;
+            dzdx.abs().max(dzdy.abs())
+        } else {
+            0.0
+        };
+        let r = self
+            .depth_format
+            .map(|f| f.bias_unit(a.z.abs().max(b.z.abs()).max(c.z.abs())))
+            .unwrap_or(1.0 / 16_777_216.0);
+        let mut bias = constant * r + slope * m;
+        if clamp > 0.0 {
+            bias = bias.min(clamp);
+        } else if clamp < 0.0 {
+            bias = bias.max(clamp);
+        }
+        if bias.is_finite() {
+            bias
+        } else {
+            0.0
+        }
+    }
+
+    /// Sets up a line of `line_width` pixels as a parallelogram: extended along the minor
+    /// axis by half the width on each side (Vulkan's non-strict lines; for width 1 the same
+    /// pixels as the diamond-exit rule in almost all cases).
+    pub fn line<V: Varyings>(
+        &self,
+        a: &WindowVertex<V>,
+        b: &WindowVertex<V>,
+        prim_id: u32,
+        out: &mut Vec<RasterPrim<V>>,
+    ) {
+        let (dx, dy) = (b.x - a.x, b.y - a.y);
+        if dx == 0.0 && dy == 0.0 || !(dx.is_finite() && dy.is_finite()) {
+            return;
+        }
+        let h = self.line_width * 0.5;
+        let (ox, oy) = if dx.abs() >= dy.abs() { (0.0, h) } else { (h, 0.0) };
+        let off = |v: &WindowVertex<V>, s: f32| WindowVertex {
+            x: v.x + ox * s,
+            y: v.y + oy * s,
+            ..*v
+        };
+        let (a0, a1, b0, b1) = (off(a, -1.0), off(a, 1.0), off(b, -1.0), off(b, 1.0));
+        // b0/b1 carry b's varyings, a0/a1 a's: interpolation runs along the line.
+        self.triangle([&a0, &b0, &b1], true, false, prim_id, out);
+        self.triangle([&a0, &b1, &a1], true, false, prim_id, out);
+    }
+
+    /// Sets up a point of `point_size` pixels as a square centred on the vertex.
+    pub fn point<V: Varyings>(&self, p: &WindowVertex<V>, prim_id: u32, out: &mut Vec<RasterPrim<V>>) {
+        let h = self.point_size * 0.5;
+        let corner = |sx: f32, sy: f32| WindowVertex {
+            x: p.x + h * sx,
+            y: p.y + h * sy,
+            ..*p
+        };
+        let (tl, tr, bl, br) = (
+            corner(-1.0, -1.0),
+            corner(1.0, -1.0),
+            corner(-1.0, 1.0),
+            corner(1.0, 1.0),
+        );
+        self.triangle([&tl, &tr, &bl], true, false, prim_id, out);
+        self.triangle([&bl, &tr, &br], true, false, prim_id, out);
+    }
+}
+
+/// Adds `(tile, prim)` entries for every tile a primitive may cover. Tiles that lie wholly
+/// outside one of the edges are skipped (the corner test of a 64x64 block).
+pub fn bin<V>(prim: &RasterPrim<V>, index: u32, grid: &TileGrid, bins: &mut Vec<(u32, u32)>) {
+    let tx0 = (prim.bbox[0] >> TILE_SHIFT) as u32;
+    let ty0 = (prim.bbox[1] >> TILE_SHIFT) as u32;
+    let tx1 = ((prim.bbox[2] - 1) >> TILE_SHIFT) as u32;
+    let ty1 = ((prim.bbox[3] - 1) >> TILE_SHIFT) as u32;
+    let single = tx0 == tx1 && ty0 == ty1;
+    for ty in ty0..=ty1 {
+        for tx in tx0..=tx1 {
+            if !single
+                && block_outside(
+                    &prim.edges,
+                    (tx * TILE_SIZE) as i32,
+                    (ty * TILE_SIZE) as i32,
+                    TILE_SIZE as i32,
+                )
+            {
+                continue;
+            }
+            bins.push((ty * grid.tiles_x + tx, index));
+        }
+    }
+}
+
+/// Whether the `size`x`size` block of pixels at (x, y) lies wholly outside one of the edges
+/// (tested at the block corner where each edge function is largest).
+#[inline(always)]
+pub fn block_outside(edges: &[Edge; 3], x: i32, y: i32, size: i32) -> bool {
+    let span = (size - 1) as i64 * SUBPIXEL;
+    edges.iter().any(|e| {
+        let v = e.at_pixel(x, y) + e.a.max(0) * span + e.b.max(0) * span;
+        v < e.min
+    })
+}
+
+/// Whether the block lies wholly inside all edges (tested at the smallest corners).
+#[inline(always)]
+pub fn block_inside(edges: &[Edge; 3], x: i32, y: i32, size: i32) -> bool {
+    let span = (size - 1) as i64 * SUBPIXEL;
+    edges.iter().all(|e| {
+        let v = e.at_pixel(x, y) + e.a.min(0) * span + e.b.min(0) * span;
+        v >= e.min
+    })
+}

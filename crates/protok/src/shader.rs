@@ -1,0 +1,317 @@
+//! Shader programs: the programmable stages as Rust traits.
+//!
+//! Stage: vertex ([`VertexShader`]) and fragment ([`FragmentShader`]). A program is a Rust
+//! value; its fields are its constants (uniforms), set by the application between draws, and
+//! the draw call is generic over the program type, so each pipeline is monomorphised and the
+//! shader is inlined into the rasterizer's loop.
+//!
+//! Fragments are shaded in 2x2 quads. A [`Fragment`] sees its own interpolated varyings and,
+//! through its quad, those of its three neighbours (helper lanes included), which gives the
+//! derivatives `ddx`/`ddy` of any varying or of any value the shader computes from them.
+use crate::varyings::{Lanes, Varyings};
+use glam::{Vec3, Vec4};
+
+/// Identifiers a vertex shader receives with its vertex.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct VertexIds {
+    /// The vertex's index in the vertex buffer (index buffer value + base vertex), as
+    /// `gl_VertexIndex`.
+    pub vertex: u32,
+    /// The instance number, from `first_instance`, as `gl_InstanceIndex`.
+    pub instance: u32,
+}
+
+/// What the vertex stage outputs for one vertex.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct VertexOutput<V> {
+    /// Clip-space position (`gl_Position`).
+    pub position: Vec4,
+    /// Values interpolated across the primitive.
+    pub varyings: V,
+    /// User clip distances (`gl_ClipDistance`); the first `RasterState::clip_distances` are used.
+    pub clip_distances: [f32; crate::pipeline::MAX_CLIP_DISTANCES],
+}
+
+impl<V> VertexOutput<V> {
+    /// An output with no clip distances.
+    #[inline(always)]
+    pub fn new(position: Vec4, varyings: V) -> Self {
+        VertexOutput {
+            position,
+            varyings,
+            clip_distances: [0.0; crate::pipeline::MAX_CLIP_DISTANCES],
+        }
+    }
+}
+
+/// The vertex processor: runs once per vertex, with no access to other vertices.
+///
+/// ```
+/// use protok::{VertexShader, VertexOutput, VertexIds, glam::{Mat4, Vec3, Vec4}};
+/// struct Transform { mvp: Mat4 }           // the uniforms are the program's fields
+/// impl VertexShader for Transform {
+///     type Vertex = Vec3;
+///     type Varyings = ();
+///     fn shade(&self, p: &Vec3, _: VertexIds) -> VertexOutput<()> {
+///         VertexOutput::new(self.mvp * p.extend(1.0), ())
+///     }
+/// }
+/// ```
+pub trait VertexShader: Sync {
+    /// The vertex struct read from the vertex buffer.
+    type Vertex: Copy + Send + Sync;
+    /// What is interpolated to the fragment stage.
+    type Varyings: Varyings;
+    /// Shades one vertex.
+    fn shade(&self, vertex: &Self::Vertex, ids: VertexIds) -> VertexOutput<Self::Varyings>;
+}
+
+/// What a fragment shader writes: one colour per target, optionally a depth.
+pub trait FragmentOutput: Copy {
+    /// Number of colour targets written.
+    const TARGETS: usize;
+    /// The colour for target `i < TARGETS`.
+    fn color(&self, i: usize) -> Vec4;
+    /// The fragment's depth when the shader writes it (`FragmentShader::WRITES_DEPTH`).
+    #[inline(always)]
+    fn depth(&self) -> Option<f32> {
+        None
+    }
+}
+
+/// Writes no colour (depth-only passes).
+impl FragmentOutput for () {
+    const TARGETS: usize = 0;
+    #[inline(always)]
+    fn color(&self, _: usize) -> Vec4 {
+        Vec4::ZERO
+    }
+}
+
+/// One colour target.
+impl FragmentOutput for Vec4 {
+    const TARGETS: usize = 1;
+    #[inline(always)]
+    fn color(&self, _: usize) -> Vec4 {
+        *self
+    }
+}
+
+/// Multiple render targets.
+impl<const N: usize> FragmentOutput for [Vec4; N] {
+    const TARGETS: usize = N;
+    #[inline(always)]
+    fn color(&self, i: usize) -> Vec4 {
+        self[i]
+    }
+}
+
+/// Colours plus a depth written by the shader (`gl_FragDepth`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WithDepth<T> {
+    /// The colour output(s).
+    pub colors: T,
+    /// Window-space depth, clamped to the viewport's depth range.
+    pub depth: f32,
+}
+
+impl<T: FragmentOutput> FragmentOutput for WithDepth<T> {
+    const TARGETS: usize = T::TARGETS;
+    #[inline(always)]
+    fn color(&self, i: usize) -> Vec4 {
+        self.colors.color(i)
+    }
+    #[inline(always)]
+    fn depth(&self) -> Option<f32> {
+        Some(self.depth)
+    }
+}
+
+/// The fragment processor: computes the colour(s) of one fragment.
+///
+/// Returning `None` discards the fragment. A shader that writes depth sets `WRITES_DEPTH`
+/// and returns [`WithDepth`]; that turns the early depth test off for its draws.
+pub trait FragmentShader: Sync {
+    /// The interpolated inputs (the vertex stage's outputs).
+    type Varyings: Varyings;
+    /// Colours (and depth) written.
+    type Output: FragmentOutput;
+    /// Whether the output carries a depth (disables early depth tests).
+    const WRITES_DEPTH: bool = false;
+    /// Whether `shade` may return `None`. `false` lets the merge stage apply stencil
+    /// fail/depth-fail operations before shading.
+    const MAY_DISCARD: bool = true;
+    /// Shades one fragment.
+    fn shade(&self, frag: &Fragment<Self::Varyings>) -> Option<Self::Output>;
+}
+
+/// The four fragments of a 2x2 quad as the fragment stage sees them. Lane order:
+/// 0 = (x, y), 1 = (x+1, y), 2 = (x, y+1), 3 = (x+1, y+1); uncovered lanes are helpers,
+/// interpolated (extrapolated) but never written.
+#[derive(Clone, Copy, Debug)]
+pub struct Quad<V> {
+    /// Interpolated varyings per lane.
+    pub varyings: [V; 4],
+    /// Window depth per lane.
+    pub depth: [f32; 4],
+    /// Interpolated 1/w per lane (`gl_FragCoord.w`).
+    pub inv_w: [f32; 4],
+    /// Perspective-correct barycentrics per lane.
+    pub barycentric: [Vec3; 4],
+    /// Pixel of lane 0 (even coordinates).
+    pub x: u32,
+    /// Pixel row of lane 0.
+    pub y: u32,
+    /// Covered lanes (bit i = lane i).
+    pub coverage: u8,
+    /// Whether the primitive is front-facing.
+    pub front_facing: bool,
+    /// Index of the primitive in its draw (`gl_PrimitiveID`).
+    pub primitive_id: u32,
+}
+
+/// One fragment: a lane of a [`Quad`].
+#[derive(Clone, Copy, Debug)]
+pub struct Fragment<'q, V> {
+    quad: &'q Quad<V>,
+    lane: usize,
+}
+
+impl<'q, V: Varyings> Fragment<'q, V> {
+    /// The fragment at `lane` (0..4) of `quad`.
+    #[inline(always)]
+    pub fn new(quad: &'q Quad<V>, lane: usize) -> Self {
+        Fragment { quad, lane }
+    }
+
+    /// The interpolated varyings.
+    #[inline(always)]
+    pub fn varyings(&self) -> &'q V {
+        &self.quad.varyings[self.lane]
+    }
+
+    /// The pixel (column, row; row 0 at the top).
+    #[inline(always)]
+    pub fn pixel(&self) -> (u32, u32) {
+        (
+            self.quad.x + (self.lane as u32 & 1),
+            self.quad.y + (self.lane as u32 >> 1),
+        )
+    }
+
+    /// `gl_FragCoord`: pixel centre x, y, window depth z, and 1/w.
+    #[inline(always)]
+    pub fn position(&self) -> Vec4 {
+        let (x, y) = self.pixel();
+        Vec4::new(
+            x as f32 + 0.5,
+            y as f32 + 0.5,
+            self.quad.depth[self.lane],
+            self.quad.inv_w[self.lane],
+        )
+    }
+
+    /// Window-space depth before any shader write.
+    #[inline(always)]
+    pub fn depth(&self) -> f32 {
+        self.quad.depth[self.lane]
+    }
+
+    /// Whether the primitive faces the viewer (`gl_FrontFacing`).
+    #[inline(always)]
+    pub fn front_facing(&self) -> bool {
+        self.quad.front_facing
+    }
+
+    /// Perspective-correct barycentric coordinates of vertices (a, b, c).
+    #[inline(always)]
+    pub fn barycentric(&self) -> Vec3 {
+        self.quad.barycentric[self.lane]
+    }
+
+    /// The primitive's index in its draw.
+    #[inline(always)]
+    pub fn primitive_id(&self) -> u32 {
+        self.quad.primitive_id
+    }
+
+    /// Whether this lane is covered (always true for lanes the shader is run on).
+    #[inline(always)]
+    pub fn is_covered(&self) -> bool {
+        self.quad.coverage & (1 << self.lane) != 0
+    }
+
+    /// The same quad's fragment at another lane.
+    #[inline(always)]
+    pub fn lane(&self, lane: usize) -> Fragment<'q, V> {
+        Fragment {
+            quad: self.quad,
+            lane,
+        }
+    }
+
+    /// Fine derivative along screen x of a value computed from the fragment:
+    /// `f(right neighbour) - f(left neighbour)` in this fragment's quad row.
+    #[inline(always)]
+    pub fn ddx_of<T: Lanes>(&self, f: impl Fn(&Fragment<'q, V>) -> T) -> T {
+        let row = self.lane & 2;
+        f(&self.lane(row + 1)).sub(&f(&self.lane(row)))
+    }
+
+    /// Fine derivative along screen y (down the image) of a computed value.
+    #[inline(always)]
+    pub fn ddy_of<T: Lanes>(&self, f: impl Fn(&Fragment<'q, V>) -> T) -> T {
+        let col = self.lane & 1;
+        f(&self.lane(col + 2)).sub(&f(&self.lane(col)))
+    }
+
+    /// Both derivatives `(ddx, ddy)` of a computed value.
+    #[inline(always)]
+    pub fn derivatives_of<T: Lanes>(&self, f: impl Fn(&Fragment<'q, V>) -> T + Copy) -> (T, T) {
+        (self.ddx_of(f), self.ddy_of(f))
+    }
+
+    /// Coarse derivatives (one pair per quad, from lanes 0-1 and 0-2), as GPUs use for LOD.
+    #[inline(always)]
+    pub fn derivatives_coarse_of<T: Lanes>(
+        &self,
+        f: impl Fn(&Fragment<'q, V>) -> T + Copy,
+    ) -> (T, T) {
+        let c = f(&self.lane(0));
+        (f(&self.lane(1)).sub(&c), f(&self.lane(2)).sub(&c))
+    }
+
+    /// Fine derivative along x of every varying.
+    #[inline(always)]
+    pub fn ddx(&self) -> V {
+        let row = self.lane & 2;
+        self.quad.varyings[row + 1].difference(&self.quad.varyings[row])
+    }
+
+    /// Fine derivative along y of every varying.
+    #[inline(always)]
+    pub fn ddy(&self) -> V {
+        let col = self.lane & 1;
+        self.quad.varyings[col + 2].difference(&self.quad.varyings[col])
+    }
+}
+
+/// A fragment shader that writes nothing: depth-only passes (shadow maps, depth pre-passes).
+#[derive(Clone, Copy, Debug)]
+pub struct DepthOnly<V>(std::marker::PhantomData<fn() -> V>);
+
+impl<V> Default for DepthOnly<V> {
+    fn default() -> Self {
+        DepthOnly(std::marker::PhantomData)
+    }
+}
+
+impl<V: Varyings> FragmentShader for DepthOnly<V> {
+    type Varyings = V;
+    type Output = ();
+    const MAY_DISCARD: bool = false;
+    #[inline(always)]
+    fn shade(&self, _: &Fragment<V>) -> Option<()> {
+        Some(())
+    }
+}

@@ -1,0 +1,60 @@
+//! The vertex stage: each referenced vertex shaded exactly once per instance.
+//!
+//! Stage: after input assembly. Vertices are shaded in parallel into a cache indexed by
+//! vertex id (the post-transform cache of a GPU, here complete for the draw), and each gets
+//! its clip outcode. A vertex sees only itself: the program receives one vertex and its ids.
+use crate::clip::{ClipPlanes, ClipVertex};
+use crate::shader::{VertexIds, VertexShader};
+use rayon::prelude::*;
+
+/// Shades vertices `min_id ..= max_id` (those with `used[id - min_id]`, or all when `used` is
+/// `None`) for `instances` consecutive instances starting at instance id `first_instance`.
+/// The result holds `instances * span` vertices, instance-major.
+pub(crate) fn shade_vertices<VS: VertexShader>(
+    vs: &VS,
+    vertices: &[VS::Vertex],
+    min_id: u32,
+    span: usize,
+    used: Option<&[bool]>,
+    first_instance: u32,
+    instances: u32,
+    planes: &ClipPlanes,
+    out: &mut Vec<ClipVertex<VS::Varyings>>,
+) -> u64 {
+    out.clear();
+    out.resize(span * instances as usize, ClipVertex::default());
+    const CHUNK: usize = 1024;
+    out.par_chunks_mut(CHUNK)
+        .enumerate()
+        .map(|(c, chunk)| {
+            let mut n = 0u64;
+            for (k, slot) in chunk.iter_mut().enumerate() {
+                let flat = c * CHUNK + k;
+                let inst = (flat / span) as u32;
+                let local = flat % span;
+                if let Some(u) = used {
+                    if !u[local] {
+                        continue;
+                    }
+                }
+                let id = min_id + local as u32;
+                let o = vs.shade(
+                    &vertices[id as usize],
+                    VertexIds {
+                        vertex: id,
+                        instance: first_instance + inst,
+                    },
+                );
+                *slot = ClipVertex {
+                    pos: o.position,
+                    var: o.varyings,
+                    dist: o.clip_distances,
+                    outcode: 0,
+                };
+                slot.outcode = planes.outcode(slot);
+                n += 1;
+            }
+            n
+        })
+        .sum()
+}

@@ -68,16 +68,24 @@ fn expand(input: &DeriveInput) -> syn::Result<proc_macro2::TokenStream> {
     }
 
     let interp = members.iter().zip(&modes).map(|(m, mode)| match mode {
-        Mode::Perspective => quote! { #m: ::protok::Lanes::interpolate(&a.#m, &b.#m, &c.#m, w.perspective) },
-        Mode::NoPerspective => quote! { #m: ::protok::Lanes::interpolate(&a.#m, &b.#m, &c.#m, w.linear) },
+        Mode::Perspective => {
+            quote! { #m: ::protok::Lanes::interpolate(&a.#m, &b.#m, &c.#m, w.perspective) }
+        }
+        Mode::NoPerspective => {
+            quote! { #m: ::protok::Lanes::interpolate(&a.#m, &b.#m, &c.#m, w.linear) }
+        }
         Mode::Flat => quote! { #m: a.#m },
     });
     let lerp = members
         .iter()
         .map(|m| quote! { #m: ::protok::Lanes::lerp(&a.#m, &b.#m, t) });
-    let flat_copy = members.iter().zip(&modes).filter(|(_, mode)| **mode == Mode::Flat).map(|(m, _)| {
-        quote! { self.#m = provoking.#m; }
-    });
+    let flat_copy = members
+        .iter()
+        .zip(&modes)
+        .filter(|(_, mode)| **mode == Mode::Flat)
+        .map(|(m, _)| {
+            quote! { self.#m = provoking.#m; }
+        });
     let sub = members
         .iter()
         .map(|m| quote! { #m: ::protok::Lanes::sub(&self.#m, &other.#m) });

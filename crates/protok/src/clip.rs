@@ -104,7 +104,9 @@ impl ClipPlanes {
     ) {
         out.clear();
         let any = tri[0].outcode | tri[1].outcode | tri[2].outcode;
-        if tri[0].outcode & tri[1].outcode & tri[2].outcode != 0 || tri.iter().any(|v| v.outcode == u16::MAX) {
+        if tri[0].outcode & tri[1].outcode & tri[2].outcode != 0
+            || tri.iter().any(|v| v.outcode == u16::MAX)
+        {
             return;
         }
         out.extend(tri.iter().map(|v| **v));
@@ -239,7 +241,11 @@ mod tests {
     #[test]
     fn triangle_crossing_the_near_plane_becomes_a_quad_inside() {
         let planes = ClipPlanes::new(&RasterState::default(), &Viewport::full(100, 100));
-        let mut tri = [v(0.0, 0.0, -1.0, 1.0), v(0.5, 0.0, 0.5, 1.0), v(0.0, 0.5, 0.5, 1.0)];
+        let mut tri = [
+            v(0.0, 0.0, -1.0, 1.0),
+            v(0.5, 0.0, 0.5, 1.0),
+            v(0.0, 0.5, 0.5, 1.0),
+        ];
         for t in tri.iter_mut() {
             t.outcode = planes.outcode(t);
         }

@@ -10,7 +10,9 @@ use crate::clip::{ClipPlanes, ClipVertex};
 use crate::error::{Error, Result};
 use crate::input::{assemble, main_vertices, Draw};
 use crate::pipeline::{Pipeline, PrimitiveKind, Viewport, MAX_COLOR_TARGETS};
-use crate::raster::{rasterize, tile_origin, BackEnd, DepthCtx, RasterStats, TargetCtx, TileTargets};
+use crate::raster::{
+    rasterize, tile_origin, BackEnd, DepthCtx, RasterStats, TargetCtx, TileTargets,
+};
 use crate::resources::target::{ColorTarget, DepthStencilTarget, TileGrid, TILE_PIXELS};
 use crate::setup::{bin, RasterPrim, SetupState, WindowVertex};
 use crate::shader::{FragmentShader, VertexShader};
@@ -201,7 +203,9 @@ impl Device {
         FS: FragmentShader<Varyings = VS::Varyings>,
     {
         let grid = targets.grid()?;
-        let vp = pipeline.viewport.unwrap_or(Viewport::full(grid.width, grid.height));
+        let vp = pipeline
+            .viewport
+            .unwrap_or(Viewport::full(grid.width, grid.height));
         validate_viewport(&vp)?;
         let rect = drawable_rect(&vp, pipeline, &grid)?;
         let asm = assemble(draw, pipeline.topology, pipeline.primitive_restart)?;
@@ -224,18 +228,7 @@ impl Device {
         let raster = &pipeline.raster;
         let planes = ClipPlanes::new(raster, &vp);
         let depth_format = targets.depth.as_ref().map(|d| d.format);
-        let setup = SetupState::new(
-            &vp,
-            rect,
-            raster.clip_depth,
-            raster.cull,
-            raster.front_face,
-            raster.polygon_mode,
-            raster.depth_bias,
-            depth_format,
-            raster.line_width,
-            raster.point_size,
-        );
+        let setup = SetupState::new(&vp, rect, raster, depth_format);
         let be = back_end::<FS>(targets, pipeline, &vp);
         let group = (VERTEX_BUDGET / span).max(1) as u32;
         let mut shaded: Vec<ClipVertex<VS::Varyings>> = Vec::new();
@@ -262,7 +255,16 @@ impl Device {
                 while start < total {
                     let end = (start + BATCH_PRIMS).min(total);
                     let (n, rs) = self.run_batch(
-                        targets, &grid, &be, &setup, &planes, pipeline, fs, &asm, &shaded, span,
+                        targets,
+                        &grid,
+                        &be,
+                        &setup,
+                        &planes,
+                        pipeline,
+                        fs,
+                        &asm,
+                        &shaded,
+                        span,
                         start..end,
                     );
                     stats.primitives_rasterized += n;
@@ -309,7 +311,8 @@ impl Device {
                         let inst = p / nprims;
                         let k = p % nprims;
                         let ids = &asm.ids[k * asm.stride..(k + 1) * asm.stride];
-                        let v = |j: usize| &shaded[inst * span + (ids[mains[j]] - asm.min_id) as usize];
+                        let v =
+                            |j: usize| &shaded[inst * span + (ids[mains[j]] - asm.min_id) as usize];
                         let prim_id = k as u32;
                         match kind {
                             PrimitiveKind::Triangle => {

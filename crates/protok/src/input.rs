@@ -171,7 +171,10 @@ pub fn assemble<V>(draw: &Draw<V>, topology: Topology, restart: bool) -> Result<
     match draw.indices {
         None => {
             let first = draw.first as usize;
-            let count = draw.count.map(|c| c as usize).unwrap_or(nverts.saturating_sub(first));
+            let count = draw
+                .count
+                .map(|c| c as usize)
+                .unwrap_or(nverts.saturating_sub(first));
             let end = first.checked_add(count).unwrap_or(usize::MAX);
             if end > nverts {
                 return Err(Error::RangeOutOfBounds {
@@ -193,7 +196,10 @@ pub fn assemble<V>(draw: &Draw<V>, topology: Topology, restart: bool) -> Result<
         }
         Some(ix) => {
             let first = draw.first as usize;
-            let count = draw.count.map(|c| c as usize).unwrap_or(ix.len().saturating_sub(first));
+            let count = draw
+                .count
+                .map(|c| c as usize)
+                .unwrap_or(ix.len().saturating_sub(first));
             let end = first.checked_add(count).unwrap_or(usize::MAX);
             if end > ix.len() {
                 return Err(Error::RangeOutOfBounds {
@@ -320,8 +326,14 @@ mod tests {
 
     #[test]
     fn strips_and_fans_follow_vulkan() {
-        assert_eq!(ids(Topology::TriangleStrip, 5), vec![0, 1, 2, 2, 1, 3, 2, 3, 4]);
-        assert_eq!(ids(Topology::TriangleFan, 5), vec![1, 2, 0, 2, 3, 0, 3, 4, 0]);
+        assert_eq!(
+            ids(Topology::TriangleStrip, 5),
+            vec![0, 1, 2, 2, 1, 3, 2, 3, 4]
+        );
+        assert_eq!(
+            ids(Topology::TriangleFan, 5),
+            vec![1, 2, 0, 2, 3, 0, 3, 4, 0]
+        );
         assert_eq!(ids(Topology::LineStrip, 3), vec![0, 1, 1, 2]);
         // Leftover vertices are ignored.
         assert_eq!(ids(Topology::TriangleList, 7).len(), 6);
@@ -332,8 +344,12 @@ mod tests {
     fn restart_splits_strips() {
         let v = vec![0u8; 8];
         let idx = [0u16, 1, 2, 0xFFFF, 3, 4, 5];
-        let a = assemble(&Draw::new(&v).indexed(Indices::U16(&idx)), Topology::TriangleStrip, true)
-            .unwrap();
+        let a = assemble(
+            &Draw::new(&v).indexed(Indices::U16(&idx)),
+            Topology::TriangleStrip,
+            true,
+        )
+        .unwrap();
         assert_eq!(a.ids, vec![0, 1, 2, 3, 4, 5]);
     }
 
@@ -341,8 +357,12 @@ mod tests {
     fn out_of_range_indices_are_errors() {
         let v = vec![0u8; 3];
         let idx = [0u32, 1, 3];
-        let e = assemble(&Draw::new(&v).indexed(Indices::U32(&idx)), Topology::TriangleList, false)
-            .unwrap_err();
+        let e = assemble(
+            &Draw::new(&v).indexed(Indices::U32(&idx)),
+            Topology::TriangleList,
+            false,
+        )
+        .unwrap_err();
         assert!(e.to_string().contains("index 3"), "{e}");
         let e = assemble(&Draw::new(&v).range(2, 5), Topology::TriangleList, false).unwrap_err();
         assert!(e.to_string().contains("2..7"), "{e}");

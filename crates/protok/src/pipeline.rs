@@ -115,6 +115,20 @@ pub enum ClipDepth {
     NegativeOneToOne,
 }
 
+/// Which pixel centres on an edge a triangle owns, so that triangles sharing an edge never
+/// both cover (or both miss) a pixel centre lying exactly on it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum FillRule {
+    /// The top-left rule of Direct3D and Vulkan in image space (row 0 at the top): centres
+    /// on a left edge, or on a horizontal edge above the interior, are inside.
+    #[default]
+    TopLeft,
+    /// The same rule applied to a framebuffer whose row 0 is the bottom of the image, as
+    /// OpenGL's lower-left origin does (what llvmpipe renders): seen in the picture, left
+    /// edges and horizontal edges *below* the interior are inside.
+    BottomLeft,
+}
+
 /// Depth bias (polygon offset): `constant * r + slope * max(|dz/dx|, |dz/dy|)`, clamped.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct DepthBias {
@@ -148,6 +162,8 @@ pub struct RasterState {
     pub clip_distances: u8,
     /// Clip-space depth convention.
     pub clip_depth: ClipDepth,
+    /// Ownership of pixel centres on edges.
+    pub fill_rule: FillRule,
 }
 
 impl Default for RasterState {
@@ -162,6 +178,7 @@ impl Default for RasterState {
             point_size: 1.0,
             clip_distances: 0,
             clip_depth: ClipDepth::ZeroToOne,
+            fill_rule: FillRule::TopLeft,
         }
     }
 }

@@ -262,14 +262,19 @@ fn shade_quad<FS: FragmentShader>(
             }
             _ => quad.depth[l],
         };
-        if !be.early && (be.depth.is_some() || be.stencil.is_some())
+        if !be.early
+            && (be.depth.is_some() || be.stencil.is_some())
             && !test_lane(be, prim.front, tile, idx, z, false, stats)
         {
             continue;
         }
         // Passed: stencil pass op and depth write.
         if let (Some(st), Some(s)) = (&be.stencil, tile.stencil.as_deref_mut()) {
-            let face = if prim.front || !prim.is_triangle { &st.front } else { &st.back };
+            let face = if prim.front || !prim.is_triangle {
+                &st.front
+            } else {
+                &st.back
+            };
             s[idx] = stencil_write(st, face.pass_op, s[idx]);
         }
         if let (Some(dc), Some(d)) = (&be.depth, tile.depth.as_deref_mut()) {

@@ -7,7 +7,9 @@
 //! owned by exactly one of them (the top-left rule, as in Direct3D 10 and Vulkan).
 //! Lines become parallelograms and points squares, so one rasterizer serves all primitives.
 use crate::clip::ClipVertex;
-use crate::pipeline::{ClipDepth, CullMode, DepthBias, FrontFace, PolygonMode, Viewport};
+use crate::pipeline::{
+    ClipDepth, CullMode, DepthBias, FillRule, FrontFace, PolygonMode, RasterState, Viewport,
+};
 use crate::resources::format::DepthFormat;
 use crate::resources::target::{TileGrid, TILE_SHIFT, TILE_SIZE};
 use crate::varyings::Varyings;
@@ -50,7 +52,7 @@ pub struct Edge {
 impl Edge {
     /// The edge from `p` to `q` (sub-pixel coordinates) of a triangle with positive area.
     #[inline]
-    fn new(p: (i64, i64), q: (i64, i64)) -> Edge {
+    fn new(p: (i64, i64), q: (i64, i64), rule: FillRule) -> Edge {
         let a = p.1 - q.1;
         let b = q.0 - p.0;
         let c = -(a * p.0 + b * p.1);
@@ -58,7 +60,11 @@ impl Edge {
         // (y decreasing) with this orientation. Top-left rule, Direct3D 10 / Vulkan.
         let dy = q.1 - p.1;
         let dx = q.0 - p.0;
-        let top_left = dy < 0 || (dy == 0 && dx > 0);
+        // With the lower-left origin the horizontal case flips: the edge below the interior.
+        let top_left = match rule {
+            FillRule::TopLeft => dy < 0 || (dy == 0 && dx > 0),
+            FillRule::BottomLeft => dy < 0 || (dy == 0 && dx < 0),
+        };
         Edge {
             a,
             b,
@@ -116,22 +122,16 @@ pub struct SetupState {
     depth_format: Option<DepthFormat>,
     line_width: f32,
     point_size: f32,
+    fill_rule: FillRule,
 }
 
 impl SetupState {
     /// Builds the setup state of a draw.
-    #[allow(clippy::too_many_arguments)]
     pub fn new(
         vp: &Viewport,
         rect: [i32; 4],
-        clip_depth: ClipDepth,
-        cull: CullMode,
-        front_face: FrontFace,
-        polygon_mode: PolygonMode,
-        bias: DepthBias,
+        raster: &RasterState,
         depth_format: Option<DepthFormat>,
-        line_width: f32,
-        point_size: f32,
     ) -> Self {
         SetupState {
             sx: vp.width * 0.5,
@@ -140,15 +140,16 @@ impl SetupState {
             oy: vp.y + vp.height * 0.5,
             min_depth: vp.min_depth,
             max_depth: vp.max_depth,
-            clip_depth,
+            clip_depth: raster.clip_depth,
             rect,
-            cull,
-            front_face,
-            polygon_mode,
-            bias,
+            cull: raster.cull,
+            front_face: raster.front_face,
+            polygon_mode: raster.polygon_mode,
+            bias: raster.depth_bias,
             depth_format,
-            line_width: line_width.max(0.0),
-            point_size: point_size.max(0.0),
+            line_width: raster.line_width.max(0.0),
+            point_size: raster.point_size.max(0.0),
+            fill_rule: raster.fill_rule,
         }
     }
 
@@ -208,7 +209,13 @@ impl SetupState {
         match self.polygon_mode {
             PolygonMode::Fill => {
                 for i in 1..poly.len() - 1 {
-                    self.triangle([&poly[0], &poly[i], &poly[i + 1]], front, true, prim_id, out);
+                    self.triangle(
+                        [&poly[0], &poly[i], &poly[i + 1]],
+                        front,
+                        true,
+                        prim_id,
+                        out,
+                    );
                 }
             }
             PolygonMode::Line => {
@@ -274,7 +281,11 @@ impl SetupState {
             }
         }
         out.push(RasterPrim {
-            edges: [Edge::new(pa, pb), Edge::new(pb, pc), Edge::new(pc, pa)],
+            edges: [
+                Edge::new(pa, pb, self.fill_rule),
+                Edge::new(pb, pc, self.fill_rule),
+                Edge::new(pc, pa, self.fill_rule),
+            ],
             bbox,
             inv_area: (1.0 / area2 as f64) as f32,
             z,
@@ -338,7 +349,11 @@ impl SetupState {
             return;
         }
         let h = self.line_width * 0.5;
-        let (ox, oy) = if dx.abs() >= dy.abs() { (0.0, h) } else { (h, 0.0) };
+        let (ox, oy) = if dx.abs() >= dy.abs() {
+            (0.0, h)
+        } else {
+            (h, 0.0)
+        };
         let off = |v: &WindowVertex<V>, s: f32| WindowVertex {
             x: v.x + ox * s,
             y: v.y + oy * s,
@@ -351,7 +366,12 @@ impl SetupState {
     }
 
     /// Sets up a point of `point_size` pixels as a square centred on the vertex.
-    pub fn point<V: Varyings>(&self, p: &WindowVertex<V>, prim_id: u32, out: &mut Vec<RasterPrim<V>>) {
+    pub fn point<V: Varyings>(
+        &self,
+        p: &WindowVertex<V>,
+        prim_id: u32,
+        out: &mut Vec<RasterPrim<V>>,
+    ) {
         let h = self.point_size * 0.5;
         let corner = |sx: f32, sy: f32| WindowVertex {
             x: p.x + h * sx,

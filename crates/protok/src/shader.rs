@@ -8,8 +8,9 @@
 //! Fragments are shaded in 2x2 quads. A [`Fragment`] sees its own interpolated varyings and,
 //! through its quad, those of its three neighbours (helper lanes included), which gives the
 //! derivatives `ddx`/`ddy` of any varying or of any value the shader computes from them.
+use crate::resources::{sampler::Sampler, texture::TexelSource};
 use crate::varyings::{Lanes, Varyings};
-use glam::{Vec3, Vec4};
+use glam::{Vec2, Vec3, Vec4};
 
 /// Identifiers a vertex shader receives with its vertex.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -279,6 +280,32 @@ impl<'q, V: Varyings> Fragment<'q, V> {
     ) -> (T, T) {
         let c = f(&self.lane(0));
         (f(&self.lane(1)).sub(&c), f(&self.lane(2)).sub(&c))
+    }
+
+    /// Samples a texture with implicit LOD (GLSL `texture(tex, uv)`): the derivatives of the
+    /// coordinates come from the quad, as on a GPU.
+    ///
+    /// ```
+    /// # use protok::*; use protok::glam::{Vec2, Vec4};
+    /// # #[derive(Clone, Copy, Default, Varyings)] struct V { uv: Vec2 }
+    /// struct Textured<'a> { tex: &'a Texture, sampler: Sampler }
+    /// impl FragmentShader for Textured<'_> {
+    ///     type Varyings = V;
+    ///     type Output = Vec4;
+    ///     fn shade(&self, f: &Fragment<V>) -> Option<Vec4> {
+    ///         Some(f.texture(&self.sampler, self.tex, |v| v.uv))
+    ///     }
+    /// }
+    /// ```
+    #[inline(always)]
+    pub fn texture(
+        &self,
+        sampler: &Sampler,
+        tex: &impl TexelSource,
+        uv: impl Fn(&V) -> Vec2 + Copy,
+    ) -> Vec4 {
+        let (dx, dy) = self.derivatives_of(|f| uv(f.varyings()));
+        sampler.sample_grad(tex, uv(self.varyings()), dx, dy)
     }
 
     /// Fine derivative along x of every varying.

@@ -279,11 +279,17 @@ mod tests {
             let mut px = vec![0u8; f.bytes_per_pixel()];
             f.encode(c, &mut px);
             let d = f.decode(&px);
-            assert!((d - c).abs().max_element() <= 0.5 / 255.0 + 1e-6, "{f:?}: {d}");
+            assert!(
+                (d - c).abs().max_element() <= 0.5 / 255.0 + 1e-6,
+                "{f:?}: {d}"
+            );
         }
         let mut px = [0u8; 1];
         ColorFormat::R8Unorm.encode(c, &mut px);
-        assert_eq!(ColorFormat::R8Unorm.decode(&px), Vec4::new(64.0 / 255.0, 0.0, 0.0, 1.0));
+        assert_eq!(
+            ColorFormat::R8Unorm.decode(&px),
+            Vec4::new(64.0 / 255.0, 0.0, 0.0, 1.0)
+        );
     }
 
     #[test]

@@ -1,10 +1,9 @@
 //! Resources: formats, render targets, depth-stencil buffers, textures and samplers.
 //!
-//! Stage: set-up. Everything a draw reads or writes is allocated here, with sizes checked
-//! against [`limits`](crate::Limits). Vertex buffers are plain slices of any `Copy` struct
-//! (`&[V]`), index buffers are [`Indices`](crate::Indices), and uniforms are the fields of the
-//! shader program values themselves.
+//! Stage: set-up. Everything a draw reads or writes is allocated here, with sizes checked.
+//! Vertex buffers are plain slices of any `Copy` struct (`&[V]`), index buffers are
+//! [`Indices`](crate::Indices), and uniforms are the fields of the shader program values.
 pub mod format;
-
+pub mod sampler;
 pub mod target;
-
+pub mod texture;

@@ -136,7 +136,10 @@ impl ColorTarget {
 
     /// Pixel (x, y) decoded to linear RGBA. Panics if (x, y) is outside the target.
     pub fn pixel(&self, x: u32, y: u32) -> Vec4 {
-        assert!(x < self.width() && y < self.height(), "pixel ({x}, {y}) outside the target");
+        assert!(
+            x < self.width() && y < self.height(),
+            "pixel ({x}, {y}) outside the target"
+        );
         self.format.decode(self.pixel_bytes(x, y))
     }
 
@@ -188,13 +191,23 @@ impl ColorTarget {
 
     /// Saves as an 8-bit RGBA PNG (see [`ColorTarget::read_rgba8`] for the conversion).
     pub fn save_png(&self, path: impl AsRef<Path>) -> Result<()> {
-        save_png_rgba8(path.as_ref(), self.width(), self.height(), &self.read_rgba8())
+        save_png_rgba8(
+            path.as_ref(),
+            self.width(),
+            self.height(),
+            &self.read_rgba8(),
+        )
     }
 
     /// Saves as a linear 32-bit float RGBA OpenEXR file. Fixed-point formats are decoded first
     /// (sRGB to linear).
     pub fn save_exr(&self, path: impl AsRef<Path>) -> Result<()> {
-        save_exr_linear(path.as_ref(), self.width(), self.height(), &self.read_linear())
+        save_exr_linear(
+            path.as_ref(),
+            self.width(),
+            self.height(),
+            &self.read_linear(),
+        )
     }
 }
 
@@ -246,7 +259,11 @@ impl DepthStencilTarget {
             grid,
             format,
             depth: vec![format.quantize(1.0); n],
-            stencil: if format.has_stencil() { vec![0; n] } else { Vec::new() },
+            stencil: if format.has_stencil() {
+                vec![0; n]
+            } else {
+                Vec::new()
+            },
         })
     }
 
@@ -280,7 +297,10 @@ impl DepthStencilTarget {
 
     /// Depth at pixel (x, y). Panics if outside the target.
     pub fn depth(&self, x: u32, y: u32) -> f32 {
-        assert!(x < self.width() && y < self.height(), "pixel ({x}, {y}) outside the target");
+        assert!(
+            x < self.width() && y < self.height(),
+            "pixel ({x}, {y}) outside the target"
+        );
         self.format.dequantize(self.depth[self.grid.index(x, y)])
     }
 
@@ -294,7 +314,10 @@ impl DepthStencilTarget {
 
     /// Stencil at pixel (x, y) (0 without a stencil aspect).
     pub fn stencil(&self, x: u32, y: u32) -> u8 {
-        assert!(x < self.width() && y < self.height(), "pixel ({x}, {y}) outside the target");
+        assert!(
+            x < self.width() && y < self.height(),
+            "pixel ({x}, {y}) outside the target"
+        );
         if self.stencil.is_empty() {
             0
         } else {

@@ -1,0 +1,5 @@
+//! The library behind the `protok` command: draw-call traces (capture/replay and
+//! conformance), the benchmark workloads, and the programs they use.
+pub mod bench;
+pub mod programs;
+pub mod trace;

@@ -14,7 +14,7 @@ use crate::resources::target::{TILE_SHIFT, TILE_SIZE};
 use crate::setup::{block_inside, block_outside, RasterPrim, SUBPIXEL};
 use crate::shader::{Fragment, FragmentOutput, FragmentShader, Quad};
 use crate::varyings::{Varyings, Weights};
-use glam::{Vec3, Vec4};
+use glam::Vec4;
 
 /// Side of the blocks classified before per-pixel work.
 const BLOCK: i32 = 8;
@@ -180,13 +180,40 @@ fn shade_quad<FS: FragmentShader>(
     stats.quads += 1;
     stats.fragments_covered += coverage.count_ones() as u64;
     let [za, zb, zc] = prim.z;
+    let mut lin = [(0.0f32, 0.0f32); 4];
+    let mut depth = [0.0f32; 4];
+    for l in 0..4 {
+        // Screen-space barycentrics from the exact edge functions.
+        let lb = e_ca[l] as f32 * prim.inv_area;
+        let lc = e_ab[l] as f32 * prim.inv_area;
+        lin[l] = (lb, lc);
+        depth[l] = (za + lb * (zb - za) + lc * (zc - za)).clamp(be.zmin, be.zmax);
+    }
+
+    let base = ((qy - tile.y0) as usize) * TILE_SIZE as usize + (qx - tile.x0) as usize;
+    let lane_index = |l: usize| base + (l >> 1) * TILE_SIZE as usize + (l & 1);
+
+    // Early tests, before any interpolation: decide which lanes are shaded.
+    let mut live = coverage;
+    if be.early && (be.depth.is_some() || be.stencil.is_some()) {
+        for (l, &z) in depth.iter().enumerate() {
+            if live & (1 << l) != 0 && !test_lane(be, prim.front, tile, lane_index(l), z, stats) {
+                live &= !(1 << l);
+            }
+        }
+        if live == 0 {
+            return;
+        }
+    }
+
     let [iwa, iwb, iwc] = prim.inv_w;
     let [va, vb, vc] = &prim.var;
     let mut quad = Quad {
         varyings: [FS::Varyings::default(); 4],
-        depth: [0.0; 4],
+        depth,
         inv_w: [0.0; 4],
-        barycentric: [Vec3::ZERO; 4],
+        linear: lin,
+        vertex_inv_w: prim.inv_w,
         x: qx as u32,
         y: qy as u32,
         coverage,
@@ -194,52 +221,23 @@ fn shade_quad<FS: FragmentShader>(
         primitive_id: prim.prim_id,
     };
     for l in 0..4 {
-        // Screen-space barycentrics from the exact edge functions.
-        let lb = e_ca[l] as f32 * prim.inv_area;
-        let lc = e_ab[l] as f32 * prim.inv_area;
-        let la = 1.0 - lb - lc;
-        let z = za + lb * (zb - za) + lc * (zc - za);
+        let (lb, lc) = lin[l];
         // Perspective correction: interpolate 1/w linearly, then divide.
-        let iw = la * iwa + lb * iwb + lc * iwc;
-        let r = 1.0 / iw;
-        let pb = lb * iwb * r;
-        let pc = lc * iwc * r;
-        quad.depth[l] = z.clamp(be.zmin, be.zmax);
+        let iw = (1.0 - lb - lc) * iwa + lb * iwb + lc * iwc;
         quad.inv_w[l] = iw;
-        quad.barycentric[l] = Vec3::new(1.0 - pb - pc, pb, pc);
-        quad.varyings[l] = FS::Varyings::interpolate(
-            va,
-            vb,
-            vc,
-            &Weights {
-                perspective: (pb, pc),
-                linear: (lb, lc),
-            },
-        );
-    }
-
-    let base = ((qy - tile.y0) as usize) * TILE_SIZE as usize + (qx - tile.x0) as usize;
-    let lane_index = |l: usize| base + (l >> 1) * TILE_SIZE as usize + (l & 1);
-
-    // Early tests: decide which lanes are shaded.
-    let mut live = coverage;
-    let mut stencil_pass = coverage;
-    if be.early && (be.depth.is_some() || be.stencil.is_some()) {
-        for l in 0..4 {
-            if live & (1 << l) == 0 {
-                continue;
-            }
-            let idx = lane_index(l);
-            if !test_lane(be, prim.front, tile, idx, quad.depth[l], true, stats) {
-                live &= !(1 << l);
-                stencil_pass &= !(1 << l);
-            }
+        if FS::Varyings::LANES > 0 {
+            let r = 1.0 / iw;
+            quad.varyings[l] = FS::Varyings::interpolate(
+                va,
+                vb,
+                vc,
+                &Weights {
+                    perspective: (lb * iwb * r, lc * iwc * r),
+                    linear: (lb, lc),
+                },
+            );
         }
     }
-    if live == 0 {
-        return;
-    }
-    let _ = stencil_pass;
 
     for l in 0..4 {
         if live & (1 << l) == 0 {
@@ -264,7 +262,7 @@ fn shade_quad<FS: FragmentShader>(
         };
         if !be.early
             && (be.depth.is_some() || be.stencil.is_some())
-            && !test_lane(be, prim.front, tile, idx, z, false, stats)
+            && !test_lane(be, prim.front, tile, idx, z, stats)
         {
             continue;
         }
@@ -322,7 +320,6 @@ fn test_lane(
     tile: &mut TileTargets,
     idx: usize,
     z: f32,
-    _early: bool,
     stats: &mut RasterStats,
 ) -> bool {
     if let (Some(st), Some(s)) = (&be.stencil, tile.stencil.as_deref_mut()) {

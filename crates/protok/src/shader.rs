@@ -157,8 +157,10 @@ pub struct Quad<V> {
     pub depth: [f32; 4],
     /// Interpolated 1/w per lane (`gl_FragCoord.w`).
     pub inv_w: [f32; 4],
-    /// Perspective-correct barycentrics per lane.
-    pub barycentric: [Vec3; 4],
+    /// Screen-space (linear) barycentric weights `(b, c)` per lane.
+    pub linear: [(f32, f32); 4],
+    /// 1/w of the primitive's vertices a, b, c.
+    pub vertex_inv_w: [f32; 3],
     /// Pixel of lane 0 (even coordinates).
     pub x: u32,
     /// Pixel row of lane 0.
@@ -227,7 +229,18 @@ impl<'q, V: Varyings> Fragment<'q, V> {
     /// Perspective-correct barycentric coordinates of vertices (a, b, c).
     #[inline(always)]
     pub fn barycentric(&self) -> Vec3 {
-        self.quad.barycentric[self.lane]
+        let (lb, lc) = self.quad.linear[self.lane];
+        let [_, iwb, iwc] = self.quad.vertex_inv_w;
+        let r = 1.0 / self.quad.inv_w[self.lane];
+        let (pb, pc) = (lb * iwb * r, lc * iwc * r);
+        Vec3::new(1.0 - pb - pc, pb, pc)
+    }
+
+    /// Screen-space barycentric coordinates of vertices (a, b, c) (`noperspective`).
+    #[inline(always)]
+    pub fn barycentric_linear(&self) -> Vec3 {
+        let (lb, lc) = self.quad.linear[self.lane];
+        Vec3::new(1.0 - lb - lc, lb, lc)
     }
 
     /// The primitive's index in its draw.
@@ -283,7 +296,8 @@ impl<'q, V: Varyings> Fragment<'q, V> {
     }
 
     /// Samples a texture with implicit LOD (GLSL `texture(tex, uv)`): the derivatives of the
-    /// coordinates come from the quad, as on a GPU.
+    /// coordinates come from the quad, once per quad (coarse), as GPUs and llvmpipe do, so
+    /// the four fragments of a quad share one level of detail.
     ///
     /// ```
     /// # use protok::*; use protok::glam::{Vec2, Vec4};
@@ -304,7 +318,7 @@ impl<'q, V: Varyings> Fragment<'q, V> {
         tex: &impl TexelSource,
         uv: impl Fn(&V) -> Vec2 + Copy,
     ) -> Vec4 {
-        let (dx, dy) = self.derivatives_of(|f| uv(f.varyings()));
+        let (dx, dy) = self.derivatives_coarse_of(|f| uv(f.varyings()));
         sampler.sample_grad(tex, uv(self.varyings()), dx, dy)
     }
 

@@ -61,7 +61,7 @@ impl ColorFormat {
     }
 
     /// Decodes one stored pixel to linear RGBA (missing channels read as 0, alpha as 1).
-    #[inline]
+    #[inline(always)]
     pub fn decode(self, px: &[u8]) -> Vec4 {
         match self {
             ColorFormat::R8Unorm => Vec4::new(unorm8_to_f32(px[0]), 0.0, 0.0, 1.0),
@@ -98,7 +98,7 @@ impl ColorFormat {
     }
 
     /// Encodes linear RGBA into one stored pixel (`px.len() == bytes_per_pixel`).
-    #[inline]
+    #[inline(always)]
     pub fn encode(self, c: Vec4, px: &mut [u8]) {
         match self {
             ColorFormat::R8Unorm => px[0] = f32_to_unorm8(c.x),
@@ -174,7 +174,8 @@ impl DepthFormat {
     pub fn quantize(self, z: f32) -> u32 {
         let z = if z > 0.0 { z.min(1.0) } else { 0.0 };
         match self {
-            DepthFormat::D24UnormS8Uint => (z as f64 * 16_777_215.0).round() as u32,
+            // Round half up (z >= 0): no libm call on the hot path.
+            DepthFormat::D24UnormS8Uint => (z as f64 * 16_777_215.0 + 0.5) as u32,
             _ => z.to_bits(),
         }
     }

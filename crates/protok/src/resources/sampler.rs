@@ -158,7 +158,9 @@ impl Sampler {
                 let d = if lambda <= 0.5 {
                     0
                 } else {
-                    ((lambda + 0.5).ceil() as u32 - 1).min(q)
+                    let x = lambda + 0.5;
+                    let c = x as u32 + (fract(x) > 0.0) as u32; // ceil, x > 0
+                    (c - 1).min(q)
                 };
                 self.filter_level(tex, d, uv, self.min_filter)
             }
@@ -166,7 +168,7 @@ impl Sampler {
                 if lambda >= q as f32 {
                     return self.filter_level(tex, q, uv, self.min_filter);
                 }
-                let d1 = lambda.floor() as u32;
+                let d1 = lambda as u32; // λ > 0: truncation is floor
                 let f = lambda - d1 as f32;
                 let a = self.filter_level(tex, d1, uv, self.min_filter);
                 let b = self.filter_level(tex, d1 + 1, uv, self.min_filter);
@@ -186,7 +188,7 @@ impl Sampler {
             Filter::Linear => {
                 let (u, v) = (u - 0.5, v - 0.5);
                 let (i0, j0) = (floor_i32(u), floor_i32(v));
-                let (a, b) = (u - u.floor(), v - v.floor());
+                let (a, b) = (fract(u), fract(v));
                 let t00 = self.texel(tex, level, i0, j0, w, h);
                 let t10 = self.texel(tex, level, i0 + 1, j0, w, h);
                 let t01 = self.texel(tex, level, i0, j0 + 1, w, h);
@@ -230,7 +232,7 @@ impl Sampler {
             Filter::Linear => {
                 let (u, v) = (u - 0.5, v - 0.5);
                 let (i0, j0) = (floor_i32(u), floor_i32(v));
-                let (a, b) = (u - u.floor(), v - v.floor());
+                let (a, b) = (fract(u), fract(v));
                 let top = cmp(i0, j0) * (1.0 - a) + cmp(i0 + 1, j0) * a;
                 let bottom = cmp(i0, j0 + 1) * (1.0 - a) + cmp(i0 + 1, j0 + 1) * a;
                 top * (1.0 - b) + bottom * b
@@ -239,10 +241,22 @@ impl Sampler {
     }
 }
 
-/// `floor` to i32, saturating (NaN maps to 0).
+/// `floor` to i32, saturating (NaN maps to 0). Written out because `f32::floor` is a libm
+/// call on baseline x86-64.
 #[inline(always)]
 fn floor_i32(x: f32) -> i32 {
-    x.floor() as i32
+    let i = x as i32;
+    if (i as f32) > x {
+        i - 1
+    } else {
+        i
+    }
+}
+
+/// The fractional part `x - floor(x)`.
+#[inline(always)]
+fn fract(x: f32) -> f32 {
+    x - floor_i32(x) as f32
 }
 
 #[cfg(test)]

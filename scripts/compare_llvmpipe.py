@@ -1,0 +1,58 @@
+#!/usr/bin/env python3
+"""Run protok and Mesa's llvmpipe on the same benchmark workloads, interleaved, and print the
+ratio table (protok time / llvmpipe time; below 1.0 means protok is faster).
+
+Usage: scripts/compare_llvmpipe.py [--anchor DIR] [--rounds N] [--frames N] [--threads 1 2]
+The anchor DIR holds llvmpipe's bench.py (run its setup.sh once first). protok must be built:
+cargo build --release -p protok-cli.
+For each thread count and workload the two run alternately (A, B, A, B, ...), `--rounds` times;
+the reported ratio is the median of the per-round ratios, because these machines drift by
+1.3-1.6x over minutes.
+"""
+import argparse, json, os, statistics, subprocess, sys, platform, datetime
+
+WORKLOADS = ["fill", "tris", "phong_tex", "shadow", "blend"]
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def run_json(cmd, env=None):
+    out = subprocess.run(cmd, check=True, capture_output=True, text=True, env=env).stdout
+    return [json.loads(l) for l in out.splitlines() if l.startswith("{")]
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--anchor", default=os.path.join(ROOT, "..", "shared", "anchors", "llvmpipe"))
+    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--frames", type=int, default=5)
+    ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
+    ap.add_argument("--only", action="append", choices=WORKLOADS)
+    a = ap.parse_args()
+    protok = os.path.join(ROOT, "target", "release", "protok")
+    bench_py = os.path.join(a.anchor, "bench.py")
+    names = a.only or WORKLOADS
+    rows = []
+    for t in a.threads:
+        for n in names:
+            ratios, ours, peers = [], [], []
+            for _ in range(a.rounds):
+                p = run_json([protok, "bench", "--json", "--workload", n, "--threads", str(t),
+                              "--frames", str(a.frames)])[0]
+                l = run_json([sys.executable, bench_py, "--threads", str(t), "--only", n,
+                              "--frames", str(a.frames)])[0]
+                ours.append(p["median_ms"]); peers.append(l["median_ms"])
+                ratios.append(p["median_ms"] / l["median_ms"])
+            rows.append((t, n, statistics.median(ours), statistics.median(peers), statistics.median(ratios)))
+            print(json.dumps({"threads": t, "name": n, "protok_ms": rows[-1][2],
+                              "llvmpipe_ms": rows[-1][3], "ratio": round(rows[-1][4], 3)}), flush=True)
+    print()
+    print(f"{datetime.date.today()} on {platform.node()} ({os.cpu_count()} cores), "
+          f"{a.rounds} interleaved rounds of {a.frames} frames")
+    print("| threads | workload | protok ms | llvmpipe ms | ratio |")
+    print("|---:|---|---:|---:|---:|")
+    for t, n, o, p, r in rows:
+        print(f"| {t} | {n} | {o:.1f} | {p:.1f} | {r:.2f} |")
+
+
+if __name__ == "__main__":
+    main()

@@ -69,7 +69,7 @@ pub fn checker_rgba8(size: u32, cell: u32, c0: [u8; 4], c1: [u8; 4]) -> Vec<u8> 
     let mut v = Vec::with_capacity((size * size * 4) as usize);
     for y in 0..size {
         for x in 0..size {
-            v.extend_from_slice(if (x / cell + y / cell) % 2 == 0 {
+            v.extend_from_slice(if (x / cell + y / cell).is_multiple_of(2) {
                 &c0
             } else {
                 &c1

@@ -127,11 +127,7 @@ pub struct Assembled {
 impl Assembled {
     /// Number of primitives.
     pub fn len(&self) -> usize {
-        if self.stride == 0 {
-            0
-        } else {
-            self.ids.len() / self.stride
-        }
+        self.ids.len().checked_div(self.stride).unwrap_or(0)
     }
     /// Whether no primitive was assembled.
     pub fn is_empty(&self) -> bool {
@@ -175,7 +171,7 @@ pub fn assemble<V>(draw: &Draw<V>, topology: Topology, restart: bool) -> Result<
                 .count
                 .map(|c| c as usize)
                 .unwrap_or(nverts.saturating_sub(first));
-            let end = first.checked_add(count).unwrap_or(usize::MAX);
+            let end = first.saturating_add(count);
             if end > nverts {
                 return Err(Error::RangeOutOfBounds {
                     what: "vertex",
@@ -200,7 +196,7 @@ pub fn assemble<V>(draw: &Draw<V>, topology: Topology, restart: bool) -> Result<
                 .count
                 .map(|c| c as usize)
                 .unwrap_or(ix.len().saturating_sub(first));
-            let end = first.checked_add(count).unwrap_or(usize::MAX);
+            let end = first.saturating_add(count);
             if end > ix.len() {
                 return Err(Error::RangeOutOfBounds {
                     what: "index",

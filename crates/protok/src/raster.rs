@@ -220,8 +220,7 @@ fn shade_quad<FS: FragmentShader>(
         front_facing: prim.front,
         primitive_id: prim.prim_id,
     };
-    for l in 0..4 {
-        let (lb, lc) = lin[l];
+    for (l, &(lb, lc)) in lin.iter().enumerate() {
         // Perspective correction: interpolate 1/w linearly, then divide.
         let iw = (1.0 - lb - lc) * iwa + lb * iwb + lc * iwc;
         quad.inv_w[l] = iw;

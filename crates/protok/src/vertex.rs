@@ -10,6 +10,7 @@ use rayon::prelude::*;
 /// Shades vertices `min_id ..= max_id` (those with `used[id - min_id]`, or all when `used` is
 /// `None`) for `instances` consecutive instances starting at instance id `first_instance`.
 /// The result holds `instances * span` vertices, instance-major.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn shade_vertices<VS: VertexShader>(
     vs: &VS,
     vertices: &[VS::Vertex],

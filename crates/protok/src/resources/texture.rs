@@ -146,11 +146,11 @@ impl Texture {
             let wx = footprints(sw, dw);
             let wy = footprints(sh, dh);
             let mut data = vec![0u8; (dw * dh) as usize * bpp];
-            for y in 0..dh as usize {
-                for x in 0..dw as usize {
+            for (y, row) in wy.iter().enumerate() {
+                for (x, col) in wx.iter().enumerate() {
                     let mut acc = Vec4::ZERO;
-                    for &(sy, fy) in &wy[y] {
-                        for &(sx, fx) in &wx[x] {
+                    for &(sy, fy) in row {
+                        for &(sx, fx) in col {
                             acc += decoded[sy * sw as usize + sx] * (fx * fy);
                         }
                     }

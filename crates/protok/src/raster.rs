@@ -135,14 +135,21 @@ pub(crate) fn rasterize<FS: FragmentShader>(
                         let e1 = lane_e(1);
                         let e2 = lane_e(2);
                         let mut mask = 0u8;
-                        for l in 0..4 {
-                            let px = qx + (l as i32 & 1);
-                            let py = qy + (l as i32 >> 1);
-                            let in_rect = px >= x0 && px < x1 && py >= y0 && py < y1;
-                            let covered = full
-                                || (e0[l] >= e[0].min && e1[l] >= e[1].min && e2[l] >= e[2].min);
-                            if in_rect && covered {
-                                mask |= 1 << l;
+                        let inner = qx >= x0 && qx + 1 < x1 && qy >= y0 && qy + 1 < y1;
+                        if full && inner {
+                            mask = 0xF;
+                        } else {
+                            for l in 0..4 {
+                                let px = qx + (l as i32 & 1);
+                                let py = qy + (l as i32 >> 1);
+                                let in_rect = px >= x0 && px < x1 && py >= y0 && py < y1;
+                                let covered = full
+                                    || (e0[l] >= e[0].min
+                                        && e1[l] >= e[1].min
+                                        && e2[l] >= e[2].min);
+                                if in_rect && covered {
+                                    mask |= 1 << l;
+                                }
                             }
                         }
                         if mask != 0 {

@@ -174,8 +174,11 @@ impl DepthFormat {
     pub fn quantize(self, z: f32) -> u32 {
         let z = if z > 0.0 { z.min(1.0) } else { 0.0 };
         match self {
-            // Round half up (z >= 0): no libm call on the hot path.
-            DepthFormat::D24UnormS8Uint => (z as f64 * 16_777_215.0 + 0.5) as u32,
+            // Round to nearest even by the 2^52 trick: adding 2^52 leaves the rounded integer
+            // in the low mantissa bits (no saturating cast, no libm call on the hot path).
+            DepthFormat::D24UnormS8Uint => {
+                ((z as f64 * 16_777_215.0 + 4_503_599_627_370_496.0).to_bits() & 0xFF_FFFF) as u32
+            }
             _ => z.to_bits(),
         }
     }
@@ -196,11 +199,13 @@ pub fn unorm8_to_f32(x: u8) -> f32 {
     x as f32 * (1.0 / 255.0)
 }
 
-/// Float to 8-bit unorm: clamp to [0, 1], scale by 255, round to nearest (NaN becomes 0).
+/// Float to 8-bit unorm: clamp to [0, 1], scale by 255, round to nearest even (NaN becomes 0).
 #[inline(always)]
 pub fn f32_to_unorm8(x: f32) -> u8 {
-    // `as u8` saturates and maps NaN to 0.
-    (x.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
+    // The comparison maps NaN to 0; adding 2^23 leaves round(x * 255) in the low mantissa
+    // bits, cheaper than a saturating float-to-int cast.
+    let x = if x > 0.0 { x.min(1.0) } else { 0.0 };
+    ((x * 255.0 + 8_388_608.0).to_bits() & 0xFF) as u8
 }
 
 /// The sRGB electro-optical transfer function: encoded [0, 1] to linear.

@@ -76,9 +76,10 @@ fn expand(input: &DeriveInput) -> syn::Result<proc_macro2::TokenStream> {
         }
         Mode::Flat => quote! { #m: a.#m },
     });
-    let lerp = members
-        .iter()
-        .map(|m| quote! { #m: ::protok::Lanes::lerp(&a.#m, &b.#m, t) });
+    let lerp = members.iter().zip(&modes).map(|(m, mode)| match mode {
+        Mode::NoPerspective => quote! { #m: ::protok::Lanes::lerp(&a.#m, &b.#m, t_screen) },
+        _ => quote! { #m: ::protok::Lanes::lerp(&a.#m, &b.#m, t) },
+    });
     let flat_copy = members
         .iter()
         .zip(&modes)
@@ -122,7 +123,7 @@ fn expand(input: &DeriveInput) -> syn::Result<proc_macro2::TokenStream> {
         quote! {}
     };
     let zero_unused_lerp = if members.is_empty() {
-        quote! { let _ = (a, b, t); }
+        quote! { let _ = (a, b, t, t_screen); }
     } else {
         quote! {}
     };
@@ -158,8 +159,9 @@ fn expand(input: &DeriveInput) -> syn::Result<proc_macro2::TokenStream> {
                 Self { #( #interp ),* }
             }
             #[inline(always)]
-            fn lerp(a: &Self, b: &Self, t: f32) -> Self {
+            fn lerp(a: &Self, b: &Self, t: f32, t_screen: f32) -> Self {
                 #zero_unused_lerp
+                let _ = t_screen;
                 Self { #( #lerp ),* }
             }
             #[inline(always)]

@@ -55,22 +55,23 @@ impl ClipPlanes {
         }
     }
 
-    /// Signed distance of a vertex to plane `i` (inside >= 0).
+    /// Signed distance of a vertex to plane `i` (inside >= 0), in f64 so that even huge
+    /// finite coordinates are cut at the right place.
     #[inline(always)]
-    fn distance<V>(&self, i: usize, v: &ClipVertex<V>) -> f32 {
-        let p = v.pos;
+    fn distance<V>(&self, i: usize, v: &ClipVertex<V>) -> f64 {
+        let p = v.pos.as_dvec4();
         match i {
             0 => match self.depth {
                 ClipDepth::ZeroToOne => p.z,
                 ClipDepth::NegativeOneToOne => p.z + p.w,
             },
             1 => p.w - p.z,
-            2 => p.w - W_EPSILON,
-            3 => self.guard_x * p.w - p.x,
-            4 => self.guard_x * p.w + p.x,
-            5 => self.guard_y * p.w - p.y,
-            6 => self.guard_y * p.w + p.y,
-            u => v.dist[u - PLANES_FIXED],
+            2 => p.w - W_EPSILON as f64,
+            3 => self.guard_x as f64 * p.w - p.x,
+            4 => self.guard_x as f64 * p.w + p.x,
+            5 => self.guard_y as f64 * p.w - p.y,
+            6 => self.guard_y as f64 * p.w + p.y,
+            u => v.dist[u - PLANES_FIXED] as f64,
         }
     }
 
@@ -133,11 +134,13 @@ impl ClipPlanes {
                 if a_in != b_in {
                     // Interpolate from the inside vertex toward the outside one, so that an
                     // edge shared by two triangles is cut at exactly the same point.
-                    tmp.push(if a_in {
+                    let mut v = if a_in {
                         intersect(a, b, da, db)
                     } else {
                         intersect(b, a, db, da)
-                    });
+                    };
+                    self.snap_to_plane(plane, &mut v);
+                    tmp.push(v);
                 }
             }
             std::mem::swap(out, &mut tmp);
@@ -164,7 +167,7 @@ impl ClipPlanes {
         if any == 0 {
             return Some((*a, *b));
         }
-        let (mut t0, mut t1) = (0.0f32, 1.0f32);
+        let (mut t0, mut t1) = (0.0f64, 1.0f64);
         for plane in 0..16 {
             if any & (1 << plane) == 0 {
                 continue;
@@ -185,9 +188,37 @@ impl ClipPlanes {
         }
         let mut na = lerp_vertex(a, b, t0);
         let mut nb = lerp_vertex(a, b, t1);
+        for (v, d) in [(&mut na, a), (&mut nb, b)] {
+            for plane in 0..16 {
+                if any & (1 << plane) != 0 && self.distance(plane, d) < 0.0 {
+                    self.snap_to_plane(plane, v);
+                }
+            }
+        }
         na.var.copy_flat(&a.var);
         nb.var.copy_flat(&a.var);
         Some((na, nb))
+    }
+
+    /// Puts a vertex cut by `plane` exactly on it: with huge coordinates the cut's parameter
+    /// loses the plane's offset to rounding, but the plane equation itself is exact.
+    fn snap_to_plane<V>(&self, plane: usize, v: &mut ClipVertex<V>) {
+        let p = &mut v.pos;
+        match plane {
+            0 => {
+                p.z = match self.depth {
+                    ClipDepth::ZeroToOne => 0.0,
+                    ClipDepth::NegativeOneToOne => -p.w,
+                }
+            }
+            1 => p.z = p.w,
+            2 => p.w = p.w.max(W_EPSILON),
+            3 => p.x = self.guard_x * p.w,
+            4 => p.x = -self.guard_x * p.w,
+            5 => p.y = self.guard_y * p.w,
+            6 => p.y = -self.guard_y * p.w,
+            u => v.dist[u - PLANES_FIXED] = 0.0,
+        }
     }
 
     /// Whether a point survives clipping (points are discarded whole, not clipped).
@@ -209,19 +240,31 @@ impl ClipPlanes {
 fn intersect<V: Varyings>(
     inside: &ClipVertex<V>,
     outside: &ClipVertex<V>,
-    d_in: f32,
-    d_out: f32,
+    d_in: f64,
+    d_out: f64,
 ) -> ClipVertex<V> {
     let t = d_in / (d_in - d_out);
     lerp_vertex(inside, outside, t)
 }
 
+/// The vertex at clip-space parameter `t` of the segment a-b, computed in f64.
 #[inline]
-fn lerp_vertex<V: Varyings>(a: &ClipVertex<V>, b: &ClipVertex<V>, t: f32) -> ClipVertex<V> {
+fn lerp_vertex<V: Varyings>(a: &ClipVertex<V>, b: &ClipVertex<V>, t: f64) -> ClipVertex<V> {
+    let (pa, pb) = (a.pos.as_dvec4(), b.pos.as_dvec4());
+    let p = pa + (pb - pa) * t;
+    // The same point's parameter along the projected (screen-space) segment:
+    // s = t w_b / ((1 - t) w_a + t w_b).
+    let w = p.w;
+    let s = if w != 0.0 && w.is_finite() {
+        (t * pb.w / w).clamp(0.0, 1.0)
+    } else {
+        t
+    };
+    let tf = t as f32;
     ClipVertex {
-        pos: a.pos + (b.pos - a.pos) * t,
-        var: V::lerp(&a.var, &b.var, t),
-        dist: std::array::from_fn(|i| a.dist[i] + (b.dist[i] - a.dist[i]) * t),
+        pos: p.as_vec4(),
+        var: V::lerp(&a.var, &b.var, tf, s as f32),
+        dist: std::array::from_fn(|i| a.dist[i] + (b.dist[i] - a.dist[i]) * tf),
         outcode: 0,
     }
 }

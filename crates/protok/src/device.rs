@@ -242,7 +242,7 @@ impl Device {
                     asm.min_id,
                     span,
                     used.as_deref(),
-                    draw.first_instance + inst,
+                    draw.first_instance.wrapping_add(inst),
                     n_inst,
                     &planes,
                     &mut shaded,
@@ -326,13 +326,13 @@ impl Device {
                             PrimitiveKind::Line => {
                                 if let Some((a, b)) = planes.clip_line(v(0), v(1)) {
                                     let (wa, wb) = (setup.to_window(&a), setup.to_window(&b));
-                                    setup.line(&wa, &wb, prim_id, &mut prims);
+                                    setup.line(&wa, &wb, true, prim_id, &mut prims);
                                 }
                             }
                             PrimitiveKind::Point => {
                                 if planes.keeps_point(v(0)) {
                                     let w = setup.to_window(v(0));
-                                    setup.point(&w, prim_id, &mut prims);
+                                    setup.point(&w, true, prim_id, &mut prims);
                                 }
                             }
                         }
@@ -498,6 +498,7 @@ fn back_end<FS: FragmentShader>(targets: &RenderTargets, p: &Pipeline, vp: &View
         zmin: vp.min_depth.min(vp.max_depth),
         zmax: vp.min_depth.max(vp.max_depth),
         early: !FS::WRITES_DEPTH && (!FS::MAY_DISCARD || side_effect_free),
+        lower_left: p.raster.fill_rule == crate::FillRule::BottomLeft,
     }
 }
 

@@ -251,11 +251,12 @@ fn emit(t: Topology, s: &[u32], out: &mut Vec<u32>) {
         Topology::TriangleList => out.extend_from_slice(&s[..n / 3 * 3]),
         Topology::TriangleStrip => {
             for i in 2..n {
-                // Odd triangles swap their first two vertices to keep the strip's winding.
+                // Odd triangles swap their last two vertices to keep the strip's winding; the
+                // first (provoking) vertex of triangle k stays vertex k (Vulkan).
                 if i % 2 == 0 {
                     out.extend_from_slice(&[s[i - 2], s[i - 1], s[i]]);
                 } else {
-                    out.extend_from_slice(&[s[i - 1], s[i - 2], s[i]]);
+                    out.extend_from_slice(&[s[i - 2], s[i], s[i - 1]]);
                 }
             }
         }
@@ -324,7 +325,7 @@ mod tests {
     fn strips_and_fans_follow_vulkan() {
         assert_eq!(
             ids(Topology::TriangleStrip, 5),
-            vec![0, 1, 2, 2, 1, 3, 2, 3, 4]
+            vec![0, 1, 2, 1, 3, 2, 2, 3, 4]
         );
         assert_eq!(
             ids(Topology::TriangleFan, 5),
@@ -374,8 +375,8 @@ mod tests {
 
     #[test]
     fn triangle_strip_with_adjacency_matches_the_table() {
-        // 8 vertices: 2 triangles. First: (1,3,5) adj (2,7,4); last (i=1, odd):
-        // (5,3,7) adj (1,4? ...) per the spec: main 2i+3=5, 2i+1=3, 2i+5=7; adj 2i-1=1, 2i+4=6, 2i+6=8.
+        // 8 vertices, 2 triangles (1-based, the spec's table): first: main (1, 3, 5), adjacent
+        // (2, 7, 4); last, odd: main (5, 3, 7), adjacent (1, 6, 8).
         let a = ids(Topology::TriangleStripWithAdjacency, 8);
         assert_eq!(a.len(), 12);
         assert_eq!(&a[..6], &[0, 1, 2, 6, 4, 3]);

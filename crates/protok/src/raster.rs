@@ -46,6 +46,8 @@ pub(crate) struct BackEnd {
     pub zmax: f32,
     /// Early tests allowed (the shader can't change their outcome or side effects).
     pub early: bool,
+    /// The framebuffer origin is the lower-left corner (`FillRule::BottomLeft`).
+    pub lower_left: bool,
 }
 
 /// The slices of every bound target that belong to one tile.
@@ -224,6 +226,7 @@ fn shade_quad<FS: FragmentShader>(
         x: qx as u32,
         y: qy as u32,
         coverage,
+        lower_left: be.lower_left,
         front_facing: prim.front,
         primitive_id: prim.prim_id,
     };
@@ -274,11 +277,7 @@ fn shade_quad<FS: FragmentShader>(
         }
         // Passed: stencil pass op and depth write.
         if let (Some(st), Some(s)) = (&be.stencil, tile.stencil.as_deref_mut()) {
-            let face = if prim.front || !prim.is_triangle {
-                &st.front
-            } else {
-                &st.back
-            };
+            let face = if prim.front { &st.front } else { &st.back };
             s[idx] = stencil_write(st, face.pass_op, s[idx]);
         }
         if let (Some(dc), Some(d)) = (&be.depth, tile.depth.as_deref_mut()) {

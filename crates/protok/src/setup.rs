@@ -20,6 +20,18 @@ pub const SUBPIXEL_BITS: u32 = 8;
 pub const SUBPIXEL: i64 = 1 << SUBPIXEL_BITS;
 const HALF: i64 = SUBPIXEL / 2;
 
+/// The largest point size and line width in pixels; larger values are clamped.
+pub const MAX_POINT_SIZE: f32 = 4096.0;
+
+/// `x` clamped to `[0, MAX_POINT_SIZE]`, NaN to 0.
+fn clamp_size(x: f32) -> f32 {
+    if x > 0.0 {
+        x.min(MAX_POINT_SIZE)
+    } else {
+        0.0
+    }
+}
+
 /// A vertex in window coordinates (after the perspective divide and the viewport).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct WindowVertex<V> {
@@ -147,8 +159,10 @@ impl SetupState {
             polygon_mode: raster.polygon_mode,
             bias: raster.depth_bias,
             depth_format,
-            line_width: raster.line_width.max(0.0),
-            point_size: raster.point_size.max(0.0),
+            // Clamped to the supported range (NaN becomes 0), as a GPU's lineWidthRange and
+            // pointSizeRange do; this also keeps the fixed-point setup inside its range.
+            line_width: clamp_size(raster.line_width),
+            point_size: clamp_size(raster.point_size),
             fill_rule: raster.fill_rule,
         }
     }
@@ -220,12 +234,12 @@ impl SetupState {
             }
             PolygonMode::Line => {
                 for i in 0..poly.len() {
-                    self.line(&poly[i], &poly[(i + 1) % poly.len()], prim_id, out);
+                    self.line(&poly[i], &poly[(i + 1) % poly.len()], front, prim_id, out);
                 }
             }
             PolygonMode::Point => {
                 for v in poly {
-                    self.point(v, prim_id, out);
+                    self.point(v, front, prim_id, out);
                 }
             }
         }
@@ -341,6 +355,7 @@ impl SetupState {
         &self,
         a: &WindowVertex<V>,
         b: &WindowVertex<V>,
+        front: bool,
         prim_id: u32,
         out: &mut Vec<RasterPrim<V>>,
     ) {
@@ -361,14 +376,15 @@ impl SetupState {
         };
         let (a0, a1, b0, b1) = (off(a, -1.0), off(a, 1.0), off(b, -1.0), off(b, 1.0));
         // b0/b1 carry b's varyings, a0/a1 a's: interpolation runs along the line.
-        self.triangle([&a0, &b0, &b1], true, false, prim_id, out);
-        self.triangle([&a0, &b1, &a1], true, false, prim_id, out);
+        self.triangle([&a0, &b0, &b1], front, false, prim_id, out);
+        self.triangle([&a0, &b1, &a1], front, false, prim_id, out);
     }
 
     /// Sets up a point of `point_size` pixels as a square centred on the vertex.
     pub fn point<V: Varyings>(
         &self,
         p: &WindowVertex<V>,
+        front: bool,
         prim_id: u32,
         out: &mut Vec<RasterPrim<V>>,
     ) {
@@ -384,8 +400,8 @@ impl SetupState {
             corner(-1.0, 1.0),
             corner(1.0, 1.0),
         );
-        self.triangle([&tl, &tr, &bl], true, false, prim_id, out);
-        self.triangle([&bl, &tr, &br], true, false, prim_id, out);
+        self.triangle([&tl, &tr, &bl], front, false, prim_id, out);
+        self.triangle([&bl, &tr, &br], front, false, prim_id, out);
     }
 }
 

@@ -18,7 +18,8 @@ pub struct VertexIds {
     /// The vertex's index in the vertex buffer (index buffer value + base vertex), as
     /// `gl_VertexIndex`.
     pub vertex: u32,
-    /// The instance number, from `first_instance`, as `gl_InstanceIndex`.
+    /// The instance number, from `first_instance` (wrapping past `u32::MAX`), as
+    /// `gl_InstanceIndex`.
     pub instance: u32,
 }
 
@@ -167,6 +168,9 @@ pub struct Quad<V> {
     pub y: u32,
     /// Covered lanes (bit i = lane i).
     pub coverage: u8,
+    /// The framebuffer's origin is its lower-left corner (OpenGL): the quad's first row,
+    /// for coarse derivatives, is then the lower one (lanes 2, 3).
+    pub lower_left: bool,
     /// Whether the primitive is front-facing.
     pub front_facing: bool,
     /// Index of the primitive in its draw (`gl_PrimitiveID`).
@@ -285,14 +289,19 @@ impl<'q, V: Varyings> Fragment<'q, V> {
         (self.ddx_of(f), self.ddy_of(f))
     }
 
-    /// Coarse derivatives (one pair per quad, from lanes 0-1 and 0-2), as GPUs use for LOD.
+    /// Coarse derivatives, one pair per quad as GPUs use for LOD: along x in the quad's first
+    /// row, along y (down the image) in its first column. The first row is the top one, or
+    /// the bottom one with a lower-left framebuffer origin (as OpenGL's memory order has it).
     #[inline(always)]
     pub fn derivatives_coarse_of<T: Lanes>(
         &self,
         f: impl Fn(&Fragment<'q, V>) -> T + Copy,
     ) -> (T, T) {
-        let c = f(&self.lane(0));
-        (f(&self.lane(1)).sub(&c), f(&self.lane(2)).sub(&c))
+        let first = if self.quad.lower_left { 2 } else { 0 };
+        let top = f(&self.lane(0));
+        let bottom = f(&self.lane(2));
+        let row = f(&self.lane(first));
+        (f(&self.lane(first + 1)).sub(&row), bottom.sub(&top))
     }
 
     /// Samples a texture with implicit LOD (GLSL `texture(tex, uv)`): the derivatives of the

@@ -169,8 +169,10 @@ pub trait Varyings: Copy + Default + Send + Sync + 'static {
     const LAYOUT: &'static [(Interpolation, usize)];
     /// Interpolates at barycentric weights `w` (a is the provoking vertex).
     fn interpolate(a: &Self, b: &Self, c: &Self, w: &Weights) -> Self;
-    /// Linear blend in clip space (used by clipping): `a + t*(b - a)` for every field.
-    fn lerp(a: &Self, b: &Self, t: f32) -> Self;
+    /// The value at a point cut from the segment a-b (used by clipping): `a + t*(b - a)`
+    /// with the clip-space parameter `t` for perspective-correct fields, and the screen-space
+    /// parameter `t_screen` for `#[noperspective]` ones, so they stay linear on screen.
+    fn lerp(a: &Self, b: &Self, t: f32, t_screen: f32) -> Self;
     /// Copies the `#[flat]` fields from the provoking vertex.
     fn copy_flat(&mut self, provoking: &Self);
     /// Field-wise difference `self - other` (used for derivatives).
@@ -188,7 +190,7 @@ impl Varyings for () {
     #[inline(always)]
     fn interpolate(_: &Self, _: &Self, _: &Self, _: &Weights) -> Self {}
     #[inline(always)]
-    fn lerp(_: &Self, _: &Self, _: f32) -> Self {}
+    fn lerp(_: &Self, _: &Self, _: f32, _: f32) -> Self {}
     #[inline(always)]
     fn copy_flat(&mut self, _: &Self) {}
     #[inline(always)]
@@ -209,7 +211,7 @@ macro_rules! plain_varyings {
                 Lanes::interpolate(a, b, c, w.perspective)
             }
             #[inline(always)]
-            fn lerp(a: &Self, b: &Self, t: f32) -> Self {
+            fn lerp(a: &Self, b: &Self, t: f32, _: f32) -> Self {
                 Lanes::lerp(a, b, t)
             }
             #[inline(always)]

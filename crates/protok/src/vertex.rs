@@ -43,7 +43,7 @@ pub(crate) fn shade_vertices<VS: VertexShader>(
                     &vertices[id as usize],
                     VertexIds {
                         vertex: id,
-                        instance: first_instance + inst,
+                        instance: first_instance.wrapping_add(inst),
                     },
                 );
                 *slot = ClipVertex {

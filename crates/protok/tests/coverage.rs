@@ -1,6 +1,8 @@
 //! Coverage: which pixel centres a triangle covers (analytic counts, the top-left rule,
 //! watertight shared edges), and robust handling of degenerate, huge, near-plane-crossing
 //! and non-finite triangles.
+// Pipeline state is built the way the crate documents it: a default, then field by field.
+#![allow(clippy::field_reassign_with_default)]
 mod common;
 
 use common::*;
@@ -199,12 +201,7 @@ fn shared_edges_are_hit_exactly_once() {
         // Axis-aligned square split on the diagonal through pixel centres.
         [[4.0, 4.0], [36.0, 4.0], [36.0, 36.0], [4.0, 36.0]],
         // A skewed quad with a diagonal through sub-pixel positions.
-        [
-            [3.25, 10.75],
-            [50.125, 2.5],
-            [60.0, 55.875],
-            [7.5, 40.0390625],
-        ],
+        [[3.25, 10.75], [50.125, 2.5], [60.0, 55.875], [7.5, 40.0625]],
         // Vertices on pixel centres: the diagonal passes through many centres.
         [[0.5, 0.5], [63.5, 0.5], [63.5, 63.5], [0.5, 63.5]],
     ];
@@ -488,15 +485,33 @@ fn clip_near(poly: &[[f64; 4]]) -> Vec<[f64; 4]> {
 /// perspective-correct eye depth interpolated across it matches a ray cast.
 #[test]
 fn triangle_crossing_the_near_plane_is_clipped() {
+    // Floor y = -1: one vertex behind the camera, two far ahead (the clipped polygon is a
+    // quad).
+    near_plane_case(
+        [
+            Vec3::new(0.5, -1.0, 1.0),
+            Vec3::new(-6.0, -1.0, -10.0),
+            Vec3::new(7.0, -1.0, -12.0),
+        ],
+        4,
+        500,
+    );
+    // Two vertices behind the camera (a triangle remains), in another vertex order.
+    near_plane_case(
+        [
+            Vec3::new(-3.0, -1.0, 0.5),
+            Vec3::new(0.5, -1.0, -14.0),
+            Vec3::new(4.0, -1.0, 2.0),
+        ],
+        3,
+        100,
+    );
+}
+
+fn near_plane_case(eye: [Vec3; 3], corners: usize, min_pixels: usize) {
     let (w, h) = (128u32, 128u32);
     let near = 2.0f32;
     let proj = Mat4::perspective_rh(std::f32::consts::FRAC_PI_2, 1.0, near, 100.0);
-    // Floor y = -1: one vertex behind the camera, two far ahead.
-    let eye = [
-        Vec3::new(0.5, -1.0, 1.0),
-        Vec3::new(-6.0, -1.0, -10.0),
-        Vec3::new(7.0, -1.0, -12.0),
-    ];
     let verts: Vec<Vert> = eye
         .iter()
         .map(|p| Vert {
@@ -504,7 +519,10 @@ fn triangle_crossing_the_near_plane_is_clipped() {
             attr: Vec4::new(p.z, p.x, 0.0, 1.0),
         })
         .collect();
-    assert!(verts[0].pos.w < 0.0, "the first vertex is behind the eye");
+    assert!(
+        verts.iter().any(|v| v.pos.w < 0.0),
+        "a vertex is behind the eye"
+    );
 
     let mut ct = ColorTarget::new(w, h, ColorFormat::Rgba32Float).unwrap();
     ct.clear(Vec4::splat(-1000.0));
@@ -531,7 +549,7 @@ fn triangle_crossing_the_near_plane_is_clipped() {
         })
         .collect();
     let poly = clip_near(&clip);
-    assert_eq!(poly.len(), 4, "one vertex clipped away leaves a quad");
+    assert_eq!(poly.len(), corners, "corners of the clipped polygon");
     let win: Vec<(f64, f64)> = poly
         .iter()
         .map(|p| {
@@ -590,7 +608,7 @@ fn triangle_crossing_the_near_plane_is_clipped() {
         }
     }
     assert!(
-        covered > 500,
+        covered > min_pixels,
         "the visible part is substantial ({covered} pixels)"
     );
 }
@@ -612,7 +630,7 @@ fn non_finite_vertices_draw_nothing() {
         )
         .unwrap();
     let reference = r8(&reference);
-    assert!(reference.iter().any(|&c| c == 1));
+    assert!(reference.contains(&1));
 
     let bad_values = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY];
     for &bad in &bad_values {
@@ -658,4 +676,140 @@ fn non_finite_vertices_draw_nothing() {
             }
         }
     }
+}
+
+/// With depth clamping, geometry before the near plane is not clipped but clamped to the
+/// depth range; with the OpenGL convention, z in [-w, w] is kept and mapped to [0, 1].
+#[test]
+fn depth_clamp_and_clip_depth_conventions() {
+    let device = device();
+    for (z, clamp, gl, want) in [
+        (-0.5f32, false, false, None),
+        (-0.5, true, false, Some(0.0f32)),
+        (1.5, true, false, Some(1.0)),
+        (1.5, false, false, None),
+        (-0.5, false, true, Some(0.25)),
+        (-1.5, false, true, None),
+        (0.5, false, true, Some(0.75)),
+    ] {
+        let mut p = Pipeline::default();
+        p.raster.depth_clamp = clamp;
+        if gl {
+            p.raster.clip_depth = ClipDepth::NegativeOneToOne;
+        }
+        p.depth_stencil.depth_write = true;
+        let verts = fullscreen(z, Vec4::ONE);
+        let mut ct = ColorTarget::new(W, H, ColorFormat::R8Unorm).unwrap();
+        let mut ds = DepthStencilTarget::new(W, H, DepthFormat::D32Float).unwrap();
+        ds.clear_depth(0.9);
+        let st = device
+            .draw(
+                &mut RenderTargets::new().color(&mut ct).depth(&mut ds),
+                &p,
+                &Pass,
+                &Solid(Vec4::ONE),
+                &Draw::new(&verts),
+            )
+            .unwrap();
+        match want {
+            None => assert_eq!(
+                st.raster.fragments_written, 0,
+                "z {z} clamp {clamp} gl {gl}"
+            ),
+            Some(d) => {
+                assert_eq!(
+                    st.raster.fragments_written,
+                    (W * H) as u64,
+                    "z {z} clamp {clamp} gl {gl}"
+                );
+                assert!(
+                    ds.read_depth().iter().all(|&v| v == d),
+                    "z {z}: depth {}",
+                    ds.depth(0, 0)
+                );
+            }
+        }
+    }
+}
+
+/// Finite clip coordinates far beyond 1e6 still describe a triangle that covers the screen.
+#[test]
+fn enormous_finite_triangles_fill_the_screen() {
+    for big in [1.0e10f32, 1.0e20, 1.0e30, 1.0e38] {
+        let verts = [
+            Vert {
+                pos: Vec4::new(-big, -big, 0.5, 1.0),
+                attr: Vec4::ONE,
+            },
+            Vert {
+                pos: Vec4::new(big, -big, 0.5, 1.0),
+                attr: Vec4::ONE,
+            },
+            Vert {
+                pos: Vec4::new(0.0, big, 0.5, 1.0),
+                attr: Vec4::ONE,
+            },
+        ];
+        let mut ct = ColorTarget::new(W, H, ColorFormat::R8Unorm).unwrap();
+        device()
+            .draw(
+                &mut RenderTargets::new().color(&mut ct),
+                &counting_pipeline(),
+                &Pass,
+                &Solid(ONE_UNIT),
+                &Draw::new(&verts),
+            )
+            .unwrap();
+        let once = r8(&ct).iter().filter(|&&c| c == 1).count();
+        assert_eq!(
+            once,
+            (W * H) as usize,
+            "clip coordinates {big}: pixels hit once"
+        );
+    }
+}
+
+/// `FillRule::BottomLeft` (OpenGL's lower-left origin seen in the image): centres on left
+/// edges and on horizontal edges *below* the interior are inside; meshes stay watertight.
+#[test]
+fn bottom_left_fill_rule() {
+    let mut p = Pipeline::default();
+    p.raster.fill_rule = FillRule::BottomLeft;
+    let counts = hit_counts(W, H, &px_rect(10.5, 5.5, 20.5, 15.5), &p);
+    for y in 0..H {
+        for x in 0..W {
+            let want = (10..20).contains(&x) && (6..16).contains(&y);
+            assert_eq!(
+                counts[(y * W + x) as usize],
+                want as u8,
+                "rect pixel ({x}, {y})"
+            );
+        }
+    }
+    let mut rng = Rng::new(11);
+    for i in 0..200 {
+        let mut pt = || {
+            let x = (rng.below(W * 2 + 16) as f32 - 8.0) * 0.5;
+            let y = (rng.below(H * 2 + 16) as f32 - 8.0) * 0.5;
+            [x, y]
+        };
+        let t = [pt(), pt(), pt()];
+        let counts = hit_counts(W, H, &[t], &p);
+        let s = [snap(t[0]), snap(t[1]), snap(t[2])];
+        for y in 0..H {
+            for x in 0..W {
+                let want = reference_covers_with(s, x as i64, y as i64, FillRule::BottomLeft);
+                assert_eq!(
+                    counts[(y * W + x) as usize],
+                    want as u8,
+                    "triangle {i} {t:?} ({x}, {y})"
+                );
+            }
+        }
+    }
+    // Two triangles sharing edges through many centres: still exactly once.
+    let q = [[0.5f32, 0.5], [63.5, 0.5], [63.5, 63.5], [0.5, 63.5]];
+    let counts = hit_counts(W, H, &[[q[0], q[1], q[2]], [q[0], q[2], q[3]]], &p);
+    assert!(counts.iter().all(|&c| c <= 1));
+    assert_eq!(counts.iter().filter(|&&c| c == 1).count(), 63 * 63);
 }

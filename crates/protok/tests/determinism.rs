@@ -1,5 +1,7 @@
 //! Determinism: the same scene rendered with 1, 2, 4 and 8 worker threads is bit-identical
 //! (colour, depth, stencil and the draw statistics).
+// Pipeline state is built the way the crate documents it: a default, then field by field.
+#![allow(clippy::field_reassign_with_default)]
 mod common;
 
 use common::*;
@@ -16,7 +18,7 @@ struct Frame {
 
 /// Random overlapping triangles: large and small, random depths, random translucent colours,
 /// some with w != 1 (perspective), both windings.
-fn scene(seed: u64, n: usize, w: u32, h: u32) -> Vec<Vert> {
+fn scene(seed: u64, n: usize) -> Vec<Vert> {
     let mut rng = Rng::new(seed);
     let mut verts = Vec::with_capacity(n * 3);
     for i in 0..n {
@@ -38,7 +40,6 @@ fn scene(seed: u64, n: usize, w: u32, h: u32) -> Vec<Vert> {
             });
         }
     }
-    let _ = (w, h);
     verts
 }
 
@@ -142,7 +143,7 @@ fn check_same(verts: &[Vert], w: u32, h: u32, instances: u32) {
 #[test]
 fn thread_count_does_not_change_the_image() {
     let (w, h) = (256, 192);
-    let verts = scene(42, 5000, w, h);
+    let verts = scene(42, 5000);
     check_same(&verts, w, h, 1);
 }
 
@@ -150,7 +151,7 @@ fn thread_count_does_not_change_the_image() {
 #[test]
 fn thread_count_does_not_change_instanced_batched_draws() {
     let (w, h) = (160, 96);
-    let mut verts = scene(7, 7000, w, h);
+    let mut verts = scene(7, 7000);
     // Mostly small triangles.
     for t in verts.chunks_mut(3) {
         let c = (t[0].pos + t[1].pos + t[2].pos) / 3.0;

@@ -1,5 +1,7 @@
 //! Interpolation: affine attributes, perspective-correct and screen-linear varyings, flat
 //! varyings from the provoking vertex, and quad derivatives.
+// Pipeline state is built the way the crate documents it: a default, then field by field.
+#![allow(clippy::field_reassign_with_default)]
 mod common;
 
 use common::*;
@@ -235,7 +237,6 @@ fn perspective_correct_and_noperspective_interpolation() {
 /// Vulkan: "the value of t used to obtain the output value ... will be adjusted to produce
 /// results that vary linearly in framebuffer space".
 #[test]
-#[ignore = "bug: clipping interpolates #[noperspective] varyings with the clip-space parameter t, so after near-plane clipping they are not linear in screen space"]
 fn noperspective_survives_near_plane_clipping() {
     let screen: [[f32; 2]; 3] = [[4.0, 60.0], [60.0, 56.0], [30.0, 4.0]];
     let ws = [0.5f32, 2.0, 4.0];
@@ -421,7 +422,6 @@ fn flat_varyings_take_the_provoking_vertex() {
 /// vertex is vertex i (Vulkan `VK_PROVOKING_VERTEX_MODE_FIRST_VERTEX`, OpenGL's first-vertex
 /// convention), which input.rs claims to follow.
 #[test]
-#[ignore = "bug: odd triangles of a TriangleStrip are assembled as (i+1, i, i+2), so their provoking vertex is i+1 instead of i"]
 fn flat_in_triangle_strips_takes_vertex_i() {
     let mut p = Pipeline::default();
     p.topology = Topology::TriangleStrip;

@@ -1,5 +1,7 @@
 //! The merge stage: depth tests and writes, stencil tests and operations, blending, colour
 //! write masks, sRGB targets and multiple render targets, each checked against the formula.
+// Pipeline state is built the way the crate documents it: a default, then field by field.
+#![allow(clippy::field_reassign_with_default)]
 mod common;
 
 use common::*;
@@ -817,4 +819,83 @@ fn multiple_render_targets() {
     assert_eq!(a.pixel(1, 1), RED);
     assert!(b.read_linear().iter().all(|&v| v == Vec4::splat(2.0)));
     assert!(r8(&c).iter().all(|&v| v == 0));
+}
+
+/// Depth bias: `constant * r + slope * max(|dz/dx|, |dz/dy|)`, clamped.
+#[test]
+fn depth_bias_constant_slope_and_clamp() {
+    let w = 64u32;
+    // z from 0.2 at the left edge to 0.6 at the right: dz/dx = 0.4 / 64 per pixel, dz/dy = 0.
+    let v = |x: f32, y: f32| Vert {
+        pos: Vec4::new(x, y, 0.4 + 0.2 * x, 1.0),
+        attr: Vec4::ONE,
+    };
+    let verts = [
+        v(-1.0, -1.0),
+        v(1.0, -1.0),
+        v(1.0, 1.0),
+        v(-1.0, -1.0),
+        v(1.0, 1.0),
+        v(-1.0, 1.0),
+    ];
+    let draw = |bias: DepthBias, fmt: DepthFormat| {
+        let mut ds = DepthStencilTarget::new(w, w, fmt).unwrap();
+        let mut p = Pipeline::default();
+        p.depth_stencil.depth_write = true;
+        p.raster.depth_bias = bias;
+        device()
+            .draw(
+                &mut RenderTargets::new().depth(&mut ds),
+                &p,
+                &Pass,
+                &Solid(RED),
+                &Draw::new(&verts),
+            )
+            .unwrap();
+        ds.read_depth()
+    };
+    let base = draw(DepthBias::default(), DepthFormat::D32Float);
+    let slope = draw(
+        DepthBias {
+            constant: 0.0,
+            slope: 2.0,
+            clamp: 0.0,
+        },
+        DepthFormat::D32Float,
+    );
+    let clamped = draw(
+        DepthBias {
+            constant: 0.0,
+            slope: 2.0,
+            clamp: 0.01,
+        },
+        DepthFormat::D32Float,
+    );
+    for i in 0..base.len() {
+        assert!(
+            (slope[i] - base[i] - 2.0 * 0.4 / 64.0).abs() < 1e-6,
+            "slope bias at {i}"
+        );
+        assert!(
+            (clamped[i] - base[i] - 0.01).abs() < 1e-6,
+            "clamped bias at {i}"
+        );
+    }
+    // D24: a constant of 10 moves every depth by 10 units of 2^-24 (within rounding).
+    let base = draw(DepthBias::default(), DepthFormat::D24UnormS8Uint);
+    let biased = draw(
+        DepthBias {
+            constant: 10.0,
+            slope: 0.0,
+            clamp: 0.0,
+        },
+        DepthFormat::D24UnormS8Uint,
+    );
+    for i in 0..base.len() {
+        let units = (biased[i] as f64 - base[i] as f64) * 16_777_215.0;
+        assert!(
+            (units - 10.0).abs() <= 1.01,
+            "constant bias at {i}: {units} units"
+        );
+    }
 }

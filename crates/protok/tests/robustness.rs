@@ -1,6 +1,8 @@
 //! Robustness and fixed-function features: errors for invalid draws, topology edge cases,
 //! lines and points, scissor, viewport, instancing, vertex shading counts, user clip
 //! distances, culling and polygon modes.
+// Pipeline state is built the way the crate documents it: a default, then field by field.
+#![allow(clippy::field_reassign_with_default)]
 mod common;
 
 use common::*;
@@ -126,7 +128,13 @@ fn invalid_targets_are_errors() {
     assert!(c64.read_rgba8().iter().all(|&b| b == 0), "nothing drawn");
     // No target at all.
     assert!(device
-        .draw(&mut RenderTargets::new(), &Pipeline::default(), &Pass, &Solid(Vec4::ONE), &draw)
+        .draw(
+            &mut RenderTargets::new(),
+            &Pipeline::default(),
+            &Pass,
+            &Solid(Vec4::ONE),
+            &draw
+        )
         .is_err());
     // Zero-size targets cannot be created.
     for (w, h) in [(0, 64), (64, 0), (0, 0)] {
@@ -134,11 +142,37 @@ fn invalid_targets_are_errors() {
         assert!(e.to_string().contains(&format!("{w}x{h}")), "{e}");
         assert!(DepthStencilTarget::new(w, h, DepthFormat::D24UnormS8Uint).is_err());
     }
+    // More than MAX_COLOR_TARGETS colour targets.
+    let mut many: Vec<ColorTarget> = (0..MAX_COLOR_TARGETS + 1)
+        .map(|_| ColorTarget::new(8, 8, ColorFormat::R8Unorm).unwrap())
+        .collect();
+    let mut rt = RenderTargets::new();
+    for t in many.iter_mut() {
+        rt = rt.color(t);
+    }
+    assert!(device
+        .draw(
+            &mut rt,
+            &Pipeline::default(),
+            &Pass,
+            &Solid(Vec4::ONE),
+            &draw
+        )
+        .is_err());
     // An invalid viewport is an error.
     let mut p = Pipeline::default();
-    p.viewport = Some(Viewport { width: 0.0, ..Viewport::full(64, 64) });
+    p.viewport = Some(Viewport {
+        width: 0.0,
+        ..Viewport::full(64, 64)
+    });
     assert!(device
-        .draw(&mut RenderTargets::new().color(&mut c64), &p, &Pass, &Solid(Vec4::ONE), &draw)
+        .draw(
+            &mut RenderTargets::new().color(&mut c64),
+            &p,
+            &Pass,
+            &Solid(Vec4::ONE),
+            &draw
+        )
         .is_err());
 }
 
@@ -157,7 +191,13 @@ fn draw_counting(p: &Pipeline, draw: &Draw<Vert>) -> (DrawStats, u64) {
     let n = AtomicU64::new(0);
     let mut ct = target();
     let st = device()
-        .draw(&mut RenderTargets::new().color(&mut ct), p, &Counting(&n), &Solid(Vec4::ONE), draw)
+        .draw(
+            &mut RenderTargets::new().color(&mut ct),
+            p,
+            &Counting(&n),
+            &Solid(Vec4::ONE),
+            draw,
+        )
         .unwrap();
     (st, n.load(Ordering::Relaxed))
 }
@@ -166,13 +206,19 @@ fn draw_counting(p: &Pipeline, draw: &Draw<Vert>) -> (DrawStats, u64) {
 #[test]
 fn incomplete_primitives_are_ignored() {
     let mut verts = px_tris(
-        &[[[4.0, 4.0], [4.0, 20.0], [20.0, 4.0]], [[30.0, 30.0], [30.0, 50.0], [50.0, 30.0]]],
+        &[
+            [[4.0, 4.0], [4.0, 20.0], [20.0, 4.0]],
+            [[30.0, 30.0], [30.0, 50.0], [50.0, 30.0]],
+        ],
         W,
         H,
         Vec4::ONE,
     );
     // A trailing vertex that would be garbage if used.
-    verts.push(Vert { pos: Vec4::new(f32::NAN, 0.0, 0.0, 1.0), attr: Vec4::ONE });
+    verts.push(Vert {
+        pos: Vec4::new(f32::NAN, 0.0, 0.0, 1.0),
+        attr: Vec4::ONE,
+    });
     let cases = [
         (Topology::TriangleList, 7, 2, 6),
         (Topology::TriangleList, 5, 1, 3),
@@ -196,7 +242,10 @@ fn incomplete_primitives_are_ignored() {
     }
     // The same through an index buffer: 8 indices of a triangle list make 2 triangles.
     let idx = [0u32, 1, 2, 3, 4, 5, 6, 6];
-    let (st, _) = draw_counting(&Pipeline::default(), &Draw::new(&verts).indexed(Indices::U32(&idx)));
+    let (st, _) = draw_counting(
+        &Pipeline::default(),
+        &Draw::new(&verts).indexed(Indices::U32(&idx)),
+    );
     assert_eq!(st.primitives_in, 2);
     assert_eq!(st.vertices_shaded, 6);
 }
@@ -217,7 +266,13 @@ fn empty_draws_are_ok_and_draw_nothing() {
     for d in draws {
         let mut ct = target();
         let st = device
-            .draw(&mut RenderTargets::new().color(&mut ct), &Pipeline::default(), &Pass, &Solid(Vec4::ONE), &d)
+            .draw(
+                &mut RenderTargets::new().color(&mut ct),
+                &Pipeline::default(),
+                &Pass,
+                &Solid(Vec4::ONE),
+                &d,
+            )
             .unwrap();
         assert_eq!(st.raster.fragments_written, 0);
         assert_eq!(st.primitives_rasterized, 0);
@@ -228,7 +283,13 @@ fn empty_draws_are_ok_and_draw_nothing() {
 fn draw_prims(p: &Pipeline, verts: &[Vert]) -> (ColorTarget, DrawStats) {
     let mut ct = target();
     let st = device()
-        .draw(&mut RenderTargets::new().color(&mut ct), p, &Pass, &Solid(Vec4::ONE), &Draw::new(verts))
+        .draw(
+            &mut RenderTargets::new().color(&mut ct),
+            p,
+            &Pass,
+            &Solid(Vec4::ONE),
+            &Draw::new(verts),
+        )
         .unwrap();
     (ct, st)
 }
@@ -285,7 +346,9 @@ fn points_cover_square_blocks() {
     assert_eq!(st.raster.fragments_written, 16);
     // Centred on a pixel centre: the square [18.5, 22.5) covers pixels 18..22.
     let (ct, _) = draw_prims(&p, &[pv(20.5, 30.5)]);
-    let want: Vec<_> = (28..32).flat_map(|y| (18..22).map(move |x| (x, y))).collect();
+    let want: Vec<_> = (28..32)
+        .flat_map(|y| (18..22).map(move |x| (x, y)))
+        .collect();
     assert_eq!(drawn_set(&ct), want);
     // Size 1 on a pixel centre: that pixel.
     p.raster.point_size = 1.0;
@@ -301,11 +364,36 @@ fn points_cover_square_blocks() {
 fn scissor_restricts_writes() {
     let verts = fullscreen(0.5, Vec4::ONE);
     for rect in [
-        Rect { x: 10, y: 20, width: 15, height: 5 },
-        Rect { x: 50, y: 60, width: 100, height: 100 },
-        Rect { x: 0, y: 0, width: 1, height: 1 },
-        Rect { x: 3, y: 3, width: 0, height: 10 },
-        Rect { x: 70, y: 0, width: 10, height: 10 },
+        Rect {
+            x: 10,
+            y: 20,
+            width: 15,
+            height: 5,
+        },
+        Rect {
+            x: 50,
+            y: 60,
+            width: 100,
+            height: 100,
+        },
+        Rect {
+            x: 0,
+            y: 0,
+            width: 1,
+            height: 1,
+        },
+        Rect {
+            x: 3,
+            y: 3,
+            width: 0,
+            height: 10,
+        },
+        Rect {
+            x: 70,
+            y: 0,
+            width: 10,
+            height: 10,
+        },
     ] {
         let mut p = Pipeline::default();
         p.scissor = Some(rect);
@@ -323,7 +411,10 @@ fn scissor_restricts_writes() {
             .unwrap();
         for y in 0..H {
             for x in 0..W {
-                let inside = x >= rect.x && x < rect.x + rect.width && y >= rect.y && y < rect.y + rect.height;
+                let inside = x >= rect.x
+                    && x < rect.x + rect.width
+                    && y >= rect.y
+                    && y < rect.y + rect.height;
                 assert_eq!(ct.pixel_bytes(x, y)[0] != 0, inside, "{rect:?} ({x},{y})");
                 assert_eq!(ds.depth(x, y) == 0.5, inside, "{rect:?} depth ({x},{y})");
             }
@@ -334,14 +425,27 @@ fn scissor_restricts_writes() {
 #[test]
 fn viewport_maps_ndc_and_depth_range() {
     let mut p = Pipeline::default();
-    p.viewport = Some(Viewport { x: 8.0, y: 4.0, width: 16.0, height: 8.0, min_depth: 0.25, max_depth: 0.75 });
+    p.viewport = Some(Viewport {
+        x: 8.0,
+        y: 4.0,
+        width: 16.0,
+        height: 8.0,
+        min_depth: 0.25,
+        max_depth: 0.75,
+    });
     p.depth_stencil.depth_write = true;
     let mut ct = target();
     let mut ds = DepthStencilTarget::new(W, H, DepthFormat::D32Float).unwrap();
     // A full-screen quad at z = 0 maps to the viewport's rectangle and min depth.
     let verts = fullscreen(0.0, Vec4::ONE);
     device()
-        .draw(&mut RenderTargets::new().color(&mut ct).depth(&mut ds), &p, &Pass, &Solid(Vec4::ONE), &Draw::new(&verts))
+        .draw(
+            &mut RenderTargets::new().color(&mut ct).depth(&mut ds),
+            &p,
+            &Pass,
+            &Solid(Vec4::ONE),
+            &Draw::new(&verts),
+        )
         .unwrap();
     for y in 0..H {
         for x in 0..W {
@@ -364,11 +468,13 @@ fn instancing_passes_instance_ids() {
         fn shade(&self, v: &Vert, ids: VertexIds) -> VertexOutput<Vec4> {
             // 16 pixels per instance (NDC 0.5 on a 64-pixel target), and the vertex id.
             let dx = ids.instance as f32 * 0.5;
-            VertexOutput::new(v.pos + Vec4::new(dx, 0.0, 0.0, 0.0), Vec4::new(ids.instance as f32, ids.vertex as f32, 0.0, 1.0))
+            VertexOutput::new(
+                v.pos + Vec4::new(dx, 0.0, 0.0, 0.0),
+                Vec4::new(ids.instance as f32, ids.vertex as f32, 0.0, 1.0),
+            )
         }
     }
     let quad = px_tris(&px_rect(0.0, 8.0, 8.0, 16.0), W, H, Vec4::ONE);
-    let quad: Vec<Vert> = quad;
     let idx = [0u32, 1, 2, 3, 4, 5];
     let mut ct = ColorTarget::new(W, H, ColorFormat::Rgba32Float).unwrap();
     ct.clear(Vec4::splat(-1.0));
@@ -378,7 +484,10 @@ fn instancing_passes_instance_ids() {
             &Pipeline::default(),
             &Offset,
             &Interp,
-            &Draw::new(&quad).indexed(Indices::U32(&idx)).instances(3).first_instance(1),
+            &Draw::new(&quad)
+                .indexed(Indices::U32(&idx))
+                .instances(3)
+                .first_instance(1),
         )
         .unwrap();
     assert_eq!(st.primitives_in, 6);
@@ -395,37 +504,53 @@ fn instancing_passes_instance_ids() {
             }
         }
     }
-    // The vertex id includes the base vertex.
+    // The vertex id is the index plus the base vertex (read from the provoking vertex).
+    #[derive(Clone, Copy, Default, Varyings)]
+    struct Id {
+        #[flat]
+        id: f32,
+    }
     struct VertexId;
     impl VertexShader for VertexId {
         type Vertex = Vert;
-        type Varyings = Vec4;
-        fn shade(&self, v: &Vert, ids: VertexIds) -> VertexOutput<Vec4> {
-            VertexOutput::new(v.pos, Vec4::splat(ids.vertex as f32))
+        type Varyings = Id;
+        fn shade(&self, v: &Vert, ids: VertexIds) -> VertexOutput<Id> {
+            VertexOutput::new(
+                v.pos,
+                Id {
+                    id: ids.vertex as f32,
+                },
+            )
         }
     }
-    struct FlatId;
-    #[derive(Clone, Copy, Default, Varyings)]
-    struct _Unused {
-        #[flat]
-        a: f32,
+    struct WriteId;
+    impl FragmentShader for WriteId {
+        type Varyings = Id;
+        type Output = Vec4;
+        fn shade(&self, f: &Fragment<Id>) -> Option<Vec4> {
+            Some(Vec4::splat(f.varyings().id))
+        }
     }
-    let _ = FlatId;
     let mut buf = vec![Vert::default(); 5];
-    buf.extend(px_tris(&[[[0.0, 0.0], [0.0, 64.0], [64.0, 0.0]]], W, H, Vec4::ONE));
-    // All three vertices carry ids 5, 6, 7: a constant.
+    buf.extend(px_tris(
+        &[[[0.0, 0.0], [0.0, 64.0], [64.0, 0.0]]],
+        W,
+        H,
+        Vec4::ONE,
+    ));
     let mut ct = ColorTarget::new(W, H, ColorFormat::Rgba32Float).unwrap();
     device()
         .draw(
             &mut RenderTargets::new().color(&mut ct),
             &Pipeline::default(),
             &VertexId,
-            &Interp,
-            &Draw::new(&buf).indexed(Indices::U16(&[0, 1, 2])).base_vertex(5),
+            &WriteId,
+            &Draw::new(&buf)
+                .indexed(Indices::U16(&[1, 0, 2]))
+                .base_vertex(5),
         )
         .unwrap();
-    let c = ct.pixel(4, 4).x;
-    assert!(c > 4.99 && c < 7.01, "vertex ids 5..7 interpolated: {c}");
+    assert_eq!(ct.pixel(4, 4).x, 6.0, "index 1 + base vertex 5");
 }
 
 /// Indexed draws shade each referenced vertex once per instance, however often it is used;
@@ -434,9 +559,15 @@ fn instancing_passes_instance_ids() {
 fn indexed_draws_shade_each_unique_vertex_once() {
     let quad = [pv(4.0, 4.0), pv(4.0, 30.0), pv(30.0, 30.0), pv(30.0, 4.0)];
     let idx = [0u16, 1, 2, 0, 2, 3];
-    let (st, calls) = draw_counting(&Pipeline::default(), &Draw::new(&quad).indexed(Indices::U16(&idx)));
+    let (st, calls) = draw_counting(
+        &Pipeline::default(),
+        &Draw::new(&quad).indexed(Indices::U16(&idx)),
+    );
     assert_eq!((st.vertices_shaded, calls), (4, 4));
-    let (st, calls) = draw_counting(&Pipeline::default(), &Draw::new(&quad).indexed(Indices::U16(&idx)).instances(3));
+    let (st, calls) = draw_counting(
+        &Pipeline::default(),
+        &Draw::new(&quad).indexed(Indices::U16(&idx)).instances(3),
+    );
     assert_eq!((st.vertices_shaded, calls), (12, 12));
     // A fan of 64 triangles over 66 vertices, each inner vertex used by 2-3 triangles.
     let mut ring = vec![pv(32.0, 32.0)];
@@ -445,15 +576,27 @@ fn indexed_draws_shade_each_unique_vertex_once() {
         ring.push(pv(32.0 + 20.0 * a.cos(), 32.0 + 20.0 * a.sin()));
     }
     let idx: Vec<u32> = (0..64).flat_map(|k| [0, k + 1, k + 2]).collect();
-    let (st, calls) = draw_counting(&Pipeline::default(), &Draw::new(&ring).indexed(Indices::U32(&idx)));
+    let (st, calls) = draw_counting(
+        &Pipeline::default(),
+        &Draw::new(&ring).indexed(Indices::U32(&idx)),
+    );
     assert_eq!((st.vertices_shaded, calls), (66, 66));
     // Sparse references: 3 of 10 vertices.
-    let mut sparse = vec![Vert { pos: Vec4::new(f32::NAN, 0.0, 0.0, 1.0), attr: Vec4::ONE }; 10];
+    let mut sparse = vec![
+        Vert {
+            pos: Vec4::new(f32::NAN, 0.0, 0.0, 1.0),
+            attr: Vec4::ONE
+        };
+        10
+    ];
     sparse[0] = pv(4.0, 4.0);
     sparse[5] = pv(4.0, 30.0);
     sparse[9] = pv(30.0, 4.0);
     let idx = [9u32, 0, 5, 5, 0, 9];
-    let (st, calls) = draw_counting(&Pipeline::default(), &Draw::new(&sparse).indexed(Indices::U32(&idx)));
+    let (st, calls) = draw_counting(
+        &Pipeline::default(),
+        &Draw::new(&sparse).indexed(Indices::U32(&idx)),
+    );
     assert_eq!((st.vertices_shaded, calls), (3, 3));
     assert_eq!(st.primitives_rasterized, 2);
 }
@@ -484,14 +627,24 @@ fn user_clip_distances_clip() {
         p.raster.clip_distances = planes;
         let mut ct = target();
         device()
-            .draw(&mut RenderTargets::new().color(&mut ct), &p, &Clipper { planes }, &Solid(Vec4::ONE), &Draw::new(&verts))
+            .draw(
+                &mut RenderTargets::new().color(&mut ct),
+                &p,
+                &Clipper { planes },
+                &Solid(Vec4::ONE),
+                &Draw::new(&verts),
+            )
             .unwrap();
         for y in 0..H {
             for x in 0..W {
                 let keep_x = planes < 1 || x >= 32;
                 // NDC y <= 0.5 is rows 16 and below.
                 let keep_y = planes < 2 || y >= 16;
-                assert_eq!(ct.pixel_bytes(x, y)[0] != 0, keep_x && keep_y, "{planes} planes ({x},{y})");
+                assert_eq!(
+                    ct.pixel_bytes(x, y)[0] != 0,
+                    keep_x && keep_y,
+                    "{planes} planes ({x},{y})"
+                );
             }
         }
     }
@@ -520,7 +673,12 @@ fn cull_modes_and_front_face() {
     let cw = [[34.0, 2.0], [62.0, 2.0], [34.0, 30.0]];
     let verts = px_tris(&[ccw, cw], W, H, Vec4::ONE);
     for front_face in [FrontFace::Ccw, FrontFace::Cw] {
-        for cull in [CullMode::None, CullMode::Front, CullMode::Back, CullMode::FrontAndBack] {
+        for cull in [
+            CullMode::None,
+            CullMode::Front,
+            CullMode::Back,
+            CullMode::FrontAndBack,
+        ] {
             let mut p = Pipeline::default();
             p.raster.cull = cull;
             p.raster.front_face = front_face;
@@ -534,11 +692,42 @@ fn cull_modes_and_front_face() {
             };
             let left = ct.pixel_bytes(8, 8)[0] != 0;
             let right = ct.pixel_bytes(40, 8)[0] != 0;
-            assert_eq!(left, keep(ccw_front), "{cull:?} {front_face:?} CCW triangle");
-            assert_eq!(right, keep(!ccw_front), "{cull:?} {front_face:?} CW triangle");
-            assert_eq!(st.primitives_rasterized, keep(ccw_front) as u64 + keep(!ccw_front) as u64);
+            assert_eq!(
+                left,
+                keep(ccw_front),
+                "{cull:?} {front_face:?} CCW triangle"
+            );
+            assert_eq!(
+                right,
+                keep(!ccw_front),
+                "{cull:?} {front_face:?} CW triangle"
+            );
+            assert_eq!(
+                st.primitives_rasterized,
+                keep(ccw_front) as u64 + keep(!ccw_front) as u64
+            );
         }
     }
+    // Strips keep their winding: every triangle of a CCW strip is front-facing.
+    let strip = [
+        pv(2.0, 2.0),
+        pv(2.0, 30.0),
+        pv(30.0, 2.0),
+        pv(30.0, 30.0),
+        pv(58.0, 2.0),
+        pv(58.0, 30.0),
+    ];
+    let mut p = Pipeline::default();
+    p.topology = Topology::TriangleStrip;
+    p.raster.cull = CullMode::Back;
+    let (_, st) = draw_prims(&p, &strip);
+    assert_eq!(
+        st.primitives_rasterized, 4,
+        "all strip triangles are front-facing"
+    );
+    p.raster.cull = CullMode::Front;
+    let (_, st) = draw_prims(&p, &strip);
+    assert_eq!(st.primitives_rasterized, 0);
     // Culling does not apply to lines.
     let mut p = Pipeline::default();
     p.raster.cull = CullMode::FrontAndBack;
@@ -552,12 +741,22 @@ fn cull_modes_and_front_face() {
         type Varyings = Vec4;
         type Output = Vec4;
         fn shade(&self, f: &Fragment<Vec4>) -> Option<Vec4> {
-            Some(if f.front_facing() { Vec4::ONE } else { Vec4::new(0.5, 0.0, 0.0, 1.0) })
+            Some(if f.front_facing() {
+                Vec4::ONE
+            } else {
+                Vec4::new(0.5, 0.0, 0.0, 1.0)
+            })
         }
     }
     let mut ct = target();
     device()
-        .draw(&mut RenderTargets::new().color(&mut ct), &Pipeline::default(), &Pass, &Facing, &Draw::new(&verts))
+        .draw(
+            &mut RenderTargets::new().color(&mut ct),
+            &Pipeline::default(),
+            &Pass,
+            &Facing,
+            &Draw::new(&verts),
+        )
         .unwrap();
     assert_eq!(ct.pixel_bytes(8, 8)[0], 255);
     assert_eq!(ct.pixel_bytes(40, 8)[0], 128);
@@ -581,7 +780,9 @@ fn polygon_mode_line_draws_only_edges() {
     };
     for &(x, y) in &set {
         let c = (x as f32 + 0.5, y as f32 + 0.5);
-        let d = seg(c, t[0], t[1]).min(seg(c, t[1], t[2])).min(seg(c, t[2], t[0]));
+        let d = seg(c, t[0], t[1])
+            .min(seg(c, t[1], t[2]))
+            .min(seg(c, t[2], t[0]));
         assert!(d <= 1.0, "({x},{y}) is {d} px from every edge");
     }
     // The straight edges are complete: row 10 and column 10.
@@ -613,14 +814,27 @@ fn rasterizer_discard_and_primitive_restart() {
     assert!(drawn_set(&ct).is_empty());
 
     // Restart splits a strip: without restart 0xFFFF would be an out-of-range index.
-    let quad = [pv(2.0, 2.0), pv(2.0, 20.0), pv(20.0, 2.0), pv(40.0, 40.0), pv(40.0, 60.0), pv(60.0, 40.0)];
+    let quad = [
+        pv(2.0, 2.0),
+        pv(2.0, 20.0),
+        pv(20.0, 2.0),
+        pv(40.0, 40.0),
+        pv(40.0, 60.0),
+        pv(60.0, 40.0),
+    ];
     let idx = [0u16, 1, 2, 0xFFFF, 3, 4, 5];
     let mut p = Pipeline::default();
     p.topology = Topology::TriangleStrip;
     p.primitive_restart = true;
     let mut ct = target();
     let st = device()
-        .draw(&mut RenderTargets::new().color(&mut ct), &p, &Pass, &Solid(Vec4::ONE), &Draw::new(&quad).indexed(Indices::U16(&idx)))
+        .draw(
+            &mut RenderTargets::new().color(&mut ct),
+            &p,
+            &Pass,
+            &Solid(Vec4::ONE),
+            &Draw::new(&quad).indexed(Indices::U16(&idx)),
+        )
         .unwrap();
     assert_eq!(st.primitives_in, 2);
     assert_ne!(ct.pixel_bytes(5, 5)[0], 0);
@@ -629,6 +843,127 @@ fn rasterizer_discard_and_primitive_restart() {
     p.primitive_restart = false;
     let mut ct = target();
     assert!(device()
-        .draw(&mut RenderTargets::new().color(&mut ct), &p, &Pass, &Solid(Vec4::ONE), &Draw::new(&quad).indexed(Indices::U16(&idx)))
+        .draw(
+            &mut RenderTargets::new().color(&mut ct),
+            &p,
+            &Pass,
+            &Solid(Vec4::ONE),
+            &Draw::new(&quad).indexed(Indices::U16(&idx))
+        )
         .is_err());
+}
+
+/// Wireframe and point-mode primitives keep the facing of their polygon: a back-facing
+/// triangle drawn as lines is back-facing in the fragment shader (Vulkan `FrontFacing`: "zero
+/// if the fragment is considered to be part of a back-facing polygon primitive") and uses
+/// the back stencil state.
+#[test]
+fn polygon_mode_line_keeps_the_polygon_facing() {
+    struct Facing;
+    impl FragmentShader for Facing {
+        type Varyings = Vec4;
+        type Output = Vec4;
+        fn shade(&self, f: &Fragment<Vec4>) -> Option<Vec4> {
+            Some(if f.front_facing() {
+                Vec4::ONE
+            } else {
+                Vec4::new(0.5, 0.0, 0.0, 1.0)
+            })
+        }
+    }
+    // CW on screen: back-facing with the default front face.
+    let verts = px_tris(
+        &[[[10.5, 10.5], [50.5, 10.5], [10.5, 50.5]]],
+        W,
+        H,
+        Vec4::ONE,
+    );
+    let mut p = Pipeline::default();
+    p.raster.polygon_mode = PolygonMode::Line;
+    let mut ct = target();
+    let mut ds = DepthStencilTarget::new(W, H, DepthFormat::D24UnormS8Uint).unwrap();
+    p.depth_stencil.stencil = Some(StencilState {
+        front: StencilFace {
+            pass_op: StencilOp::Replace,
+            ..Default::default()
+        },
+        back: StencilFace {
+            pass_op: StencilOp::Invert,
+            ..Default::default()
+        },
+        reference: 1,
+        ..Default::default()
+    });
+    device()
+        .draw(
+            &mut RenderTargets::new().color(&mut ct).depth(&mut ds),
+            &p,
+            &Pass,
+            &Facing,
+            &Draw::new(&verts),
+        )
+        .unwrap();
+    assert_eq!(
+        ct.pixel_bytes(20, 10)[0],
+        128,
+        "edge pixel of a back-facing triangle"
+    );
+    assert_eq!(ds.stencil(20, 10), 255, "back stencil op (invert of 0)");
+}
+
+/// Absurd point sizes and line widths must not crash the rasterizer (Vulkan clamps them to
+/// the implementation's range).
+#[test]
+fn huge_point_sizes_and_line_widths_do_not_panic() {
+    for size in [1.0e8f32, 1.0e12, f32::INFINITY] {
+        let mut p = Pipeline::default();
+        p.topology = Topology::PointList;
+        p.raster.point_size = size;
+        let (_, st) = draw_prims(&p, &[pv(32.0, 32.0)]);
+        assert!(st.raster.fragments_written <= (W * H) as u64);
+        let mut p = Pipeline::default();
+        p.topology = Topology::LineList;
+        p.raster.line_width = size;
+        let (_, st) = draw_prims(&p, &[pv(2.0, 32.0), pv(60.0, 32.0)]);
+        assert!(st.raster.fragments_written <= (W * H) as u64);
+    }
+}
+
+/// Instance ids past u32::MAX: the draw returns (Ok or an error) instead of panicking.
+#[test]
+fn instance_id_overflow_does_not_panic() {
+    let verts = tri_verts();
+    let mut ct = target();
+    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        device()
+            .draw(
+                &mut RenderTargets::new().color(&mut ct),
+                &Pipeline::default(),
+                &Pass,
+                &Solid(Vec4::ONE),
+                &Draw::new(&verts).first_instance(u32::MAX).instances(2),
+            )
+            .map(|_| ())
+    }));
+    assert!(r.is_ok(), "draw panicked");
+}
+
+/// Adjacency topologies rasterize their main vertices only.
+#[test]
+fn adjacency_topologies_draw_the_main_vertices() {
+    let far = pv(-500.0, -500.0);
+    let tri = [pv(4.0, 4.0), pv(4.0, 40.0), pv(40.0, 4.0)];
+    // Triangles with adjacency: 0, 2, 4 form the triangle.
+    let mut p = Pipeline::default();
+    p.topology = Topology::TriangleListWithAdjacency;
+    let (adj, _) = draw_prims(&p, &[tri[0], far, tri[1], far, tri[2], far]);
+    let (plain, _) = draw_prims(&Pipeline::default(), &tri);
+    assert_eq!(drawn_set(&adj), drawn_set(&plain));
+    assert!(!drawn_set(&plain).is_empty());
+    // Lines with adjacency: 1-2 is the line.
+    let mut p = Pipeline::default();
+    p.topology = Topology::LineListWithAdjacency;
+    let (adj, _) = draw_prims(&p, &[far, pv(2.5, 10.5), pv(20.5, 10.5), far]);
+    let want: Vec<_> = (2..20).map(|x| (x, 10)).collect();
+    assert_eq!(drawn_set(&adj), want);
 }

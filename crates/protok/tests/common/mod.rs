@@ -219,6 +219,12 @@ impl Rng {
 /// top edge (horizontal, the triangle below it) or on a left edge (the triangle to its
 /// right). `p` are vertex positions in 1/256 pixel units.
 pub fn reference_covers(p: [(i64, i64); 3], px: i64, py: i64) -> bool {
+    reference_covers_with(p, px, py, FillRule::TopLeft)
+}
+
+/// [`reference_covers`] for either fill rule: with `FillRule::BottomLeft` a horizontal edge
+/// is owned when the triangle lies above it (smaller y) instead of below.
+pub fn reference_covers_with(p: [(i64, i64); 3], px: i64, py: i64, rule: FillRule) -> bool {
     let cx = px * 256 + 128;
     let cy = py * 256 + 128;
     let cross = |a: (i64, i64), b: (i64, i64), c: (i64, i64)| {
@@ -239,8 +245,12 @@ pub fn reference_covers(p: [(i64, i64); 3], px: i64, py: i64) -> bool {
         }
         if s == 0 {
             let owned = if a.1 == b.1 {
-                // Horizontal: a top edge when the triangle lies below it (greater y).
-                r.1 > a.1
+                // Horizontal: a top edge when the triangle lies below it (greater y), or
+                // for the bottom-left rule a bottom edge (the triangle above it).
+                match rule {
+                    FillRule::TopLeft => r.1 > a.1,
+                    FillRule::BottomLeft => r.1 < a.1,
+                }
             } else {
                 // A left edge when the triangle's interior lies to its right: the third
                 // vertex is right of the edge's line at the third vertex's height.

@@ -88,11 +88,7 @@ pub fn integer_mip_chain(width: u32, height: u32, rgba: Vec<u8>) -> Result<Vec<M
             "mipmaps need power-of-two sizes, the texture is {width}x{height}"
         ));
     }
-    let mut levels = vec![MipLevel {
-        width,
-        height,
-        data: rgba,
-    }];
+    let mut levels = vec![MipLevel::new(width, height, rgba)];
     loop {
         let l = levels.last().expect("at least one level");
         if l.width == 1 && l.height == 1 {
@@ -120,11 +116,7 @@ pub fn integer_mip_chain(width: u32, height: u32, rgba: Vec<u8>) -> Result<Vec<M
                 }
             }
         }
-        levels.push(MipLevel {
-            width: w,
-            height: h,
-            data,
-        });
+        levels.push(MipLevel::new(w, h, data));
     }
     Ok(levels)
 }

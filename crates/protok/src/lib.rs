@@ -90,9 +90,12 @@ pub use merge::blend;
 pub use pipeline::*;
 pub use raster::RasterStats;
 pub use resources::format::{ColorFormat, DepthFormat};
-pub use resources::sampler::{Filter, MipFilter, Sampler, Wrap};
+pub use resources::load::ColorSpace;
+pub use resources::sampler::{
+    cube_direction, cube_face, cube_face_uv, Filter, LodRule, MipFilter, Sampler, Wrap,
+};
 pub use resources::target::{ColorTarget, DepthStencilTarget, TILE_SIZE};
-pub use resources::texture::{MipLevel, TexelSource, Texture};
+pub use resources::texture::{MipLevel, TexelSource, Texture, TextureKind};
 pub use shader::{
     DepthOnly, Fragment, FragmentOutput, FragmentShader, Quad, VertexIds, VertexOutput,
     VertexShader, WithDepth,

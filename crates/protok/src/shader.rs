@@ -8,7 +8,10 @@
 //! Fragments are shaded in 2x2 quads. A [`Fragment`] sees its own interpolated varyings and,
 //! through its quad, those of its three neighbours (helper lanes included), which gives the
 //! derivatives `ddx`/`ddy` of any varying or of any value the shader computes from them.
-use crate::resources::{sampler::Sampler, texture::TexelSource};
+use crate::resources::{
+    sampler::{LodRule, Sampler},
+    texture::TexelSource,
+};
 use crate::varyings::{Lanes, Varyings};
 use glam::{Vec2, Vec3, Vec4};
 
@@ -304,9 +307,9 @@ impl<'q, V: Varyings> Fragment<'q, V> {
         (f(&self.lane(first + 1)).sub(&row), bottom.sub(&top))
     }
 
-    /// Samples a texture with implicit LOD (GLSL `texture(tex, uv)`): the derivatives of the
-    /// coordinates come from the quad, once per quad (coarse), as GPUs and llvmpipe do, so
-    /// the four fragments of a quad share one level of detail.
+    /// Samples a 2D texture with implicit LOD (GLSL `texture(tex, uv)`). The derivatives of
+    /// the coordinates come from the quad, once per quad (coarse), as GPUs and llvmpipe do;
+    /// with [`LodRule::Footprint`] λ comes from the longest side of the quad's footprint.
     ///
     /// ```
     /// # use protok::*; use protok::glam::{Vec2, Vec4};
@@ -327,8 +330,72 @@ impl<'q, V: Varyings> Fragment<'q, V> {
         tex: &impl TexelSource,
         uv: impl Fn(&V) -> Vec2 + Copy,
     ) -> Vec4 {
+        let at = uv(self.varyings());
+        match sampler.lod_rule {
+            LodRule::Derivatives => {
+                let (dx, dy) = self.derivatives_coarse_of(|f| uv(f.varyings()));
+                sampler.sample_grad(tex, at, dx, dy)
+            }
+            LodRule::Footprint => {
+                let p: [Vec2; 4] = std::array::from_fn(|l| uv(&self.quad.varyings[l]));
+                let sides = [p[1] - p[0], p[3] - p[2], p[2] - p[0], p[3] - p[1]];
+                let lambda = sampler.lod_footprint(tex.level_size(0), sides);
+                sampler.sample_level(tex, at, lambda)
+            }
+        }
+    }
+
+    /// Projective sampling (`textureProj(tex, stq)`): samples at `(s, t) / q`, with the
+    /// derivatives of the projected coordinates.
+    #[inline(always)]
+    pub fn texture_proj(
+        &self,
+        sampler: &Sampler,
+        tex: &impl TexelSource,
+        stq: impl Fn(&V) -> Vec3 + Copy,
+    ) -> Vec4 {
+        let project = move |v: &V| {
+            let p = stq(v);
+            Vec2::new(p.x, p.y) / p.z
+        };
+        self.texture(sampler, tex, project)
+    }
+
+    /// Samples a cube map in the direction `dir` computes (`texture(samplerCube, dir)`).
+    #[inline(always)]
+    pub fn texture_cube(
+        &self,
+        sampler: &Sampler,
+        tex: &impl TexelSource,
+        dir: impl Fn(&V) -> Vec3 + Copy,
+    ) -> Vec4 {
+        let (dx, dy) = self.derivatives_coarse_of(|f| dir(f.varyings()));
+        sampler.sample_cube_grad(tex, dir(self.varyings()), dx, dy)
+    }
+
+    /// Samples a 3D texture (`texture(sampler3D, uvw)`), e.g. a flipbook with w = time.
+    #[inline(always)]
+    pub fn texture_3d(
+        &self,
+        sampler: &Sampler,
+        tex: &impl TexelSource,
+        uvw: impl Fn(&V) -> Vec3 + Copy,
+    ) -> Vec4 {
+        let (dx, dy) = self.derivatives_coarse_of(|f| uvw(f.varyings()));
+        sampler.sample_3d_grad(tex, uvw(self.varyings()), dx, dy)
+    }
+
+    /// Samples layer `layer` of a 2D array texture.
+    #[inline(always)]
+    pub fn texture_array(
+        &self,
+        sampler: &Sampler,
+        tex: &impl TexelSource,
+        uv: impl Fn(&V) -> Vec2 + Copy,
+        layer: f32,
+    ) -> Vec4 {
         let (dx, dy) = self.derivatives_coarse_of(|f| uv(f.varyings()));
-        sampler.sample_grad(tex, uv(self.varyings()), dx, dy)
+        sampler.sample_array_grad(tex, uv(self.varyings()), layer, dx, dy)
     }
 
     /// Fine derivative along x of every varying.

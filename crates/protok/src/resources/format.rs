@@ -14,12 +14,18 @@ pub enum ColorFormat {
     R8Unorm,
     /// Two 8-bit unorm channels.
     Rg8Unorm,
+    /// Three 8-bit unorm channels (alpha reads as 1).
+    Rgb8Unorm,
+    /// Three 8-bit sRGB-encoded channels (alpha reads as 1).
+    Rgb8Srgb,
     /// Four 8-bit unorm channels.
     Rgba8Unorm,
     /// Four 8-bit channels, RGB sRGB-encoded, alpha linear. Blending happens in linear space.
     Rgba8Srgb,
     /// One half-float channel.
     R16Float,
+    /// Two half-float channels.
+    Rg16Float,
     /// Four half-float channels (HDR).
     Rgba16Float,
     /// One 32-bit float channel.
@@ -34,7 +40,11 @@ impl ColorFormat {
         match self {
             ColorFormat::R8Unorm => 1,
             ColorFormat::Rg8Unorm | ColorFormat::R16Float => 2,
-            ColorFormat::Rgba8Unorm | ColorFormat::Rgba8Srgb | ColorFormat::R32Float => 4,
+            ColorFormat::Rgb8Unorm | ColorFormat::Rgb8Srgb => 3,
+            ColorFormat::Rgba8Unorm
+            | ColorFormat::Rgba8Srgb
+            | ColorFormat::R32Float
+            | ColorFormat::Rg16Float => 4,
             ColorFormat::Rgba16Float => 8,
             ColorFormat::Rgba32Float => 16,
         }
@@ -44,7 +54,8 @@ impl ColorFormat {
     pub const fn channels(self) -> usize {
         match self {
             ColorFormat::R8Unorm | ColorFormat::R16Float | ColorFormat::R32Float => 1,
-            ColorFormat::Rg8Unorm => 2,
+            ColorFormat::Rg8Unorm | ColorFormat::Rg16Float => 2,
+            ColorFormat::Rgb8Unorm | ColorFormat::Rgb8Srgb => 3,
             _ => 4,
         }
     }
@@ -55,9 +66,16 @@ impl ColorFormat {
             self,
             ColorFormat::R8Unorm
                 | ColorFormat::Rg8Unorm
+                | ColorFormat::Rgb8Unorm
+                | ColorFormat::Rgb8Srgb
                 | ColorFormat::Rgba8Unorm
                 | ColorFormat::Rgba8Srgb
         )
+    }
+
+    /// Whether RGB is stored sRGB-encoded.
+    pub const fn is_srgb(self) -> bool {
+        matches!(self, ColorFormat::Rgb8Srgb | ColorFormat::Rgba8Srgb)
     }
 
     /// Decodes one stored pixel to linear RGBA (missing channels read as 0, alpha as 1).
@@ -67,6 +85,21 @@ impl ColorFormat {
             ColorFormat::R8Unorm => Vec4::new(unorm8_to_f32(px[0]), 0.0, 0.0, 1.0),
             ColorFormat::Rg8Unorm => {
                 Vec4::new(unorm8_to_f32(px[0]), unorm8_to_f32(px[1]), 0.0, 1.0)
+            }
+            ColorFormat::Rgb8Unorm => Vec4::new(
+                unorm8_to_f32(px[0]),
+                unorm8_to_f32(px[1]),
+                unorm8_to_f32(px[2]),
+                1.0,
+            ),
+            ColorFormat::Rgb8Srgb => {
+                let lut = srgb_decode_lut();
+                Vec4::new(
+                    lut[px[0] as usize],
+                    lut[px[1] as usize],
+                    lut[px[2] as usize],
+                    1.0,
+                )
             }
             ColorFormat::Rgba8Unorm => Vec4::new(
                 unorm8_to_f32(px[0]),
@@ -84,6 +117,7 @@ impl ColorFormat {
                 )
             }
             ColorFormat::R16Float => Vec4::new(half_at(px, 0), 0.0, 0.0, 1.0),
+            ColorFormat::Rg16Float => Vec4::new(half_at(px, 0), half_at(px, 1), 0.0, 1.0),
             ColorFormat::Rgba16Float => Vec4::new(
                 half_at(px, 0),
                 half_at(px, 1),
@@ -106,6 +140,16 @@ impl ColorFormat {
                 px[0] = f32_to_unorm8(c.x);
                 px[1] = f32_to_unorm8(c.y);
             }
+            ColorFormat::Rgb8Unorm => {
+                px[0] = f32_to_unorm8(c.x);
+                px[1] = f32_to_unorm8(c.y);
+                px[2] = f32_to_unorm8(c.z);
+            }
+            ColorFormat::Rgb8Srgb => {
+                px[0] = f32_to_unorm8(linear_to_srgb(c.x));
+                px[1] = f32_to_unorm8(linear_to_srgb(c.y));
+                px[2] = f32_to_unorm8(linear_to_srgb(c.z));
+            }
             ColorFormat::Rgba8Unorm => {
                 px[0] = f32_to_unorm8(c.x);
                 px[1] = f32_to_unorm8(c.y);
@@ -119,6 +163,10 @@ impl ColorFormat {
                 px[3] = f32_to_unorm8(c.w);
             }
             ColorFormat::R16Float => put_half(px, 0, c.x),
+            ColorFormat::Rg16Float => {
+                put_half(px, 0, c.x);
+                put_half(px, 1, c.y);
+            }
             ColorFormat::Rgba16Float => {
                 for (i, v) in c.to_array().into_iter().enumerate() {
                     put_half(px, i, v);

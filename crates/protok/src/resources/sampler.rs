@@ -7,7 +7,7 @@
 //! texels around it; trilinear lerps the two neighbouring levels by the fraction of λ.
 use crate::pipeline::CompareFunction;
 use crate::resources::texture::TexelSource;
-use glam::{Vec2, Vec4};
+use glam::{Vec2, Vec3, Vec4};
 
 /// Texel filter within a level.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -81,6 +81,8 @@ pub struct Sampler {
     pub wrap_u: Wrap,
     /// Wrap along v.
     pub wrap_v: Wrap,
+    /// Wrap along w (3D textures).
+    pub wrap_w: Wrap,
     /// Colour of `Wrap::ClampToBorder`.
     pub border: Vec4,
     /// Added to λ.
@@ -91,6 +93,23 @@ pub struct Sampler {
     pub max_lod: f32,
     /// Comparison of depth-compare sampling (`None` = ordinary sampling).
     pub compare: Option<CompareFunction>,
+    /// Largest anisotropy ratio (1 = isotropic; up to 16).
+    pub max_anisotropy: f32,
+    /// How the fragment stage's implicit LOD is computed.
+    pub lod_rule: LodRule,
+}
+
+/// The rule for the level of detail of implicit-LOD sampling (both rules of the mission).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum LodRule {
+    /// From the derivatives of (u, v) along screen x and y: `ρ = max(|∂uv/∂x|, |∂uv/∂y|)`
+    /// in texels (OpenGL 4.5 eq. 8.7, Vulkan's default).
+    #[default]
+    Derivatives,
+    /// From the longest side of the pixel footprint on the texture: the quadrilateral of the
+    /// quad's four sample points, all four sides measured (equal to `Derivatives` for an
+    /// affine mapping, larger where the perspective changes within the quad).
+    Footprint,
 }
 
 impl Default for Sampler {
@@ -101,11 +120,14 @@ impl Default for Sampler {
             mip_filter: MipFilter::None,
             wrap_u: Wrap::Repeat,
             wrap_v: Wrap::Repeat,
+            wrap_w: Wrap::Repeat,
             border: Vec4::ZERO,
             lod_bias: 0.0,
             min_lod: 0.0,
             max_lod: 1000.0,
             compare: None,
+            max_anisotropy: 1.0,
+            lod_rule: LodRule::Derivatives,
         }
     }
 }
@@ -118,11 +140,28 @@ impl Sampler {
         mip_filter: MipFilter::Linear,
         wrap_u: Wrap::Repeat,
         wrap_v: Wrap::Repeat,
+        wrap_w: Wrap::Repeat,
         border: Vec4::ZERO,
         lod_bias: 0.0,
         min_lod: 0.0,
         max_lod: 1000.0,
         compare: None,
+        max_anisotropy: 1.0,
+        lod_rule: LodRule::Derivatives,
+    };
+
+    /// Nearest filtering, no mipmaps, repeat.
+    pub const NEAREST: Sampler = Sampler {
+        min_filter: Filter::Nearest,
+        mag_filter: Filter::Nearest,
+        mip_filter: MipFilter::None,
+        ..Sampler::TRILINEAR
+    };
+
+    /// Bilinear filtering, no mipmaps, repeat.
+    pub const BILINEAR: Sampler = Sampler {
+        mip_filter: MipFilter::None,
+        ..Sampler::TRILINEAR
     };
 
     /// λ for the derivatives of (u, v) along screen x and y, in a level-0 texture of
@@ -136,66 +175,253 @@ impl Sampler {
         lambda.clamp(self.min_lod, self.max_lod)
     }
 
-    /// Samples with implicit derivatives (what `texture()` does in a fragment shader).
+    /// λ from the longest side of the footprint quadrilateral whose sides (in texture
+    /// coordinates) are `sides` ([`LodRule::Footprint`]).
+    #[inline]
+    pub fn lod_footprint(&self, size: (u32, u32), sides: [Vec2; 4]) -> f32 {
+        let s = Vec2::new(size.0 as f32, size.1 as f32);
+        let rho2 = sides
+            .iter()
+            .map(|d| (*d * s).length_squared())
+            .fold(0.0f32, f32::max);
+        (0.5 * rho2.log2() + self.lod_bias).clamp(self.min_lod, self.max_lod)
+    }
+
+    /// Samples with explicit derivatives (`textureGrad`; what `texture()` does in a fragment
+    /// shader with the quad's derivatives). With `max_anisotropy > 1` the footprint's long
+    /// axis is covered by up to that many probes at the LOD of its short axis
+    /// (EXT_texture_filter_anisotropic: N = min(ceil(Pmax / Pmin), max), λ = log2(Pmax / N)).
     #[inline]
     pub fn sample_grad(&self, tex: &impl TexelSource, uv: Vec2, ddx: Vec2, ddy: Vec2) -> Vec4 {
+        if self.max_anisotropy > 1.0 {
+            let size = tex.level_size(0);
+            let s = Vec2::new(size.0 as f32, size.1 as f32);
+            let (px, py) = ((ddx * s).length(), (ddy * s).length());
+            let (pmax, pmin, axis) = if px >= py {
+                (px, py, ddx)
+            } else {
+                (py, px, ddy)
+            };
+            if pmin > 0.0 && pmax > pmin && pmax.is_finite() {
+                let n = (pmax / pmin).min(self.max_anisotropy.min(16.0));
+                let n = n as u32 + (n.fract() > 0.0) as u32; // ceil
+                if n > 1 {
+                    let lambda = ((pmax / n as f32).log2() + self.lod_bias)
+                        .clamp(self.min_lod, self.max_lod);
+                    let mut acc = Vec4::ZERO;
+                    for i in 0..n {
+                        let t = (i as f32 + 0.5) / n as f32 - 0.5;
+                        acc += self.sample_level(tex, uv + axis * t, lambda);
+                    }
+                    return acc / n as f32;
+                }
+            }
+        }
         let lambda = self.lod(tex.level_size(0), ddx, ddy);
         self.sample_level(tex, uv, lambda)
     }
 
-    /// Samples at an explicit λ (`textureLod`).
+    /// Samples layer `layer` (rounded to the nearest, clamped) of a 2D array.
     #[inline]
-    pub fn sample_level(&self, tex: &impl TexelSource, uv: Vec2, lambda: f32) -> Vec4 {
+    pub fn sample_array_grad(
+        &self,
+        tex: &impl TexelSource,
+        uv: Vec2,
+        layer: f32,
+        ddx: Vec2,
+        ddy: Vec2,
+    ) -> Vec4 {
+        let n = tex.layers(0) as i32;
+        let l = floor_i32(layer + 0.5).clamp(0, n - 1) as u32;
+        let lambda = self.lod(tex.level_size(0), ddx, ddy);
+        self.with_levels(lambda, tex, |level, f| self.filter_2d(tex, level, uv, l, f))
+    }
+
+    /// Samples a 3D texture: linear filtering blends the two nearest slices too (8 texels),
+    /// and the mip chain halves the depth as well.
+    #[inline]
+    pub fn sample_3d_grad(&self, tex: &impl TexelSource, uvw: Vec3, ddx: Vec3, ddy: Vec3) -> Vec4 {
+        let (w, h) = tex.level_size(0);
+        let s = Vec3::new(w as f32, h as f32, tex.layers(0) as f32);
+        let rho2 = (ddx * s).length_squared().max((ddy * s).length_squared());
+        let lambda = (0.5 * rho2.log2() + self.lod_bias).clamp(self.min_lod, self.max_lod);
+        self.with_levels(lambda, tex, |level, f| self.filter_3d(tex, level, uvw, f))
+    }
+
+    /// Samples a cube map in direction `dir` (need not be normalised); `ddx`/`ddy` are the
+    /// direction's screen derivatives. The face is chosen by [`cube_face`]; bilinear taps that
+    /// fall off the face's edge read the adjacent face (seamless filtering).
+    #[inline]
+    pub fn sample_cube_grad(
+        &self,
+        tex: &impl TexelSource,
+        dir: Vec3,
+        ddx: Vec3,
+        ddy: Vec3,
+    ) -> Vec4 {
+        let (face, uv) = cube_face(dir);
+        let (w, h) = tex.level_size(0);
+        let du = cube_face_uv(face, dir + ddx) - uv;
+        let dv = cube_face_uv(face, dir + ddy) - uv;
+        let lambda = self.lod((w, h), du, dv);
+        self.with_levels(lambda, tex, |level, f| {
+            self.filter_cube(tex, level, face, uv, f)
+        })
+    }
+
+    /// Projective sampling (`textureProj`): `(s, t) / q`.
+    #[inline]
+    pub fn sample_proj_level(&self, tex: &impl TexelSource, stq: Vec3, lambda: f32) -> Vec4 {
+        self.sample_level(tex, Vec2::new(stq.x, stq.y) / stq.z, lambda)
+    }
+
+    /// Runs `filter(level, min-or-mag filter)` for the level(s) λ selects and blends them.
+    #[inline(always)]
+    fn with_levels(
+        &self,
+        lambda: f32,
+        tex: &impl TexelSource,
+        filter: impl Fn(u32, Filter) -> Vec4,
+    ) -> Vec4 {
         let lambda = if lambda.is_nan() { 0.0 } else { lambda };
         if lambda <= 0.0 {
-            return self.filter_level(tex, 0, uv, self.mag_filter);
+            return filter(0, self.mag_filter);
         }
         let q = tex.levels() - 1;
         match self.mip_filter {
-            MipFilter::None => self.filter_level(tex, 0, uv, self.min_filter),
+            MipFilter::None => filter(0, self.min_filter),
             MipFilter::Nearest => {
-                // OpenGL 4.5 eq. 8.6: d = ceil(λ + 1/2) - 1, for λ > 1/2.
                 let d = if lambda <= 0.5 {
                     0
                 } else {
                     let x = lambda + 0.5;
-                    let c = x as u32 + (fract(x) > 0.0) as u32; // ceil, x > 0
+                    let c = x as u32 + (fract(x) > 0.0) as u32;
                     (c - 1).min(q)
                 };
-                self.filter_level(tex, d, uv, self.min_filter)
+                filter(d, self.min_filter)
             }
             MipFilter::Linear => {
                 if lambda >= q as f32 {
-                    return self.filter_level(tex, q, uv, self.min_filter);
+                    return filter(q, self.min_filter);
                 }
-                let d1 = lambda as u32; // λ > 0: truncation is floor
+                let d1 = lambda as u32;
                 let f = lambda - d1 as f32;
-                let a = self.filter_level(tex, d1, uv, self.min_filter);
-                let b = self.filter_level(tex, d1 + 1, uv, self.min_filter);
+                let a = filter(d1, self.min_filter);
+                let b = filter(d1 + 1, self.min_filter);
                 a + (b - a) * f
             }
         }
     }
 
-    /// Nearest or bilinear filtering within one level.
+    /// Samples at an explicit λ (`textureLod`): λ <= 0 magnifies, otherwise the mip filter
+    /// picks level `ceil(λ + 1/2) - 1` (nearest) or blends levels `floor(λ)` and
+    /// `floor(λ) + 1` by `fract(λ)` (linear).
+    #[inline]
+    pub fn sample_level(&self, tex: &impl TexelSource, uv: Vec2, lambda: f32) -> Vec4 {
+        self.with_levels(lambda, tex, |level, f| self.filter_2d(tex, level, uv, 0, f))
+    }
+
+    /// Nearest or bilinear filtering within level `level`, layer 0.
     #[inline]
     pub fn filter_level(&self, tex: &impl TexelSource, level: u32, uv: Vec2, f: Filter) -> Vec4 {
+        self.filter_2d(tex, level, uv, 0, f)
+    }
+
+    /// Nearest: the texel containing the sample point. Linear: two lerps along u (rows j0
+    /// and j0 + 1), then one along v, of the 2x2 texels around it.
+    #[inline(always)]
+    fn filter_2d(
+        &self,
+        tex: &impl TexelSource,
+        level: u32,
+        uv: Vec2,
+        layer: u32,
+        f: Filter,
+    ) -> Vec4 {
         let (w, h) = tex.level_size(level);
         let u = uv.x * w as f32;
         let v = uv.y * h as f32;
+        let texel = |i: i32, j: i32| match (self.wrap_u.texel(i, w), self.wrap_v.texel(j, h)) {
+            (Some(x), Some(y)) => tex.fetch_layer(level, x, y, layer),
+            _ => self.border,
+        };
         match f {
-            Filter::Nearest => self.texel(tex, level, floor_i32(u), floor_i32(v), w, h),
+            Filter::Nearest => texel(floor_i32(u), floor_i32(v)),
             Filter::Linear => {
                 let (u, v) = (u - 0.5, v - 0.5);
                 let (i0, j0) = (floor_i32(u), floor_i32(v));
                 let (a, b) = (fract(u), fract(v));
-                let t00 = self.texel(tex, level, i0, j0, w, h);
-                let t10 = self.texel(tex, level, i0 + 1, j0, w, h);
-                let t01 = self.texel(tex, level, i0, j0 + 1, w, h);
-                let t11 = self.texel(tex, level, i0 + 1, j0 + 1, w, h);
-                // Two lerps along u, then one along v.
+                let t00 = texel(i0, j0);
+                let t10 = texel(i0 + 1, j0);
+                let t01 = texel(i0, j0 + 1);
+                let t11 = texel(i0 + 1, j0 + 1);
                 let top = t00 + (t10 - t00) * a;
                 let bottom = t01 + (t11 - t01) * a;
+                top + (bottom - top) * b
+            }
+        }
+    }
+
+    /// 3D filtering within one level: nearest slice, or the lerp of the two nearest slices.
+    #[inline(always)]
+    fn filter_3d(&self, tex: &impl TexelSource, level: u32, uvw: Vec3, f: Filter) -> Vec4 {
+        let d = tex.layers(level);
+        let z = uvw.z * d as f32;
+        let uv = Vec2::new(uvw.x, uvw.y);
+        let slice = |k: i32| self.wrap_w.texel(k, d);
+        match f {
+            Filter::Nearest => match slice(floor_i32(z)) {
+                Some(k) => self.filter_2d(tex, level, uv, k, f),
+                None => self.border,
+            },
+            Filter::Linear => {
+                let z = z - 0.5;
+                let k0 = floor_i32(z);
+                let c = fract(z);
+                let s0 = slice(k0).map_or(self.border, |k| self.filter_2d(tex, level, uv, k, f));
+                let s1 =
+                    slice(k0 + 1).map_or(self.border, |k| self.filter_2d(tex, level, uv, k, f));
+                s0 + (s1 - s0) * c
+            }
+        }
+    }
+
+    /// Cube filtering within one level, reading across face edges.
+    #[inline(always)]
+    fn filter_cube(
+        &self,
+        tex: &impl TexelSource,
+        level: u32,
+        face: u32,
+        uv: Vec2,
+        f: Filter,
+    ) -> Vec4 {
+        let (w, h) = tex.level_size(level);
+        let texel = |i: i32, j: i32| -> Vec4 {
+            if i >= 0 && j >= 0 && (i as u32) < w && (j as u32) < h {
+                return tex.fetch_layer(level, i as u32, j as u32, face);
+            }
+            // Off the face: the texel centre's direction, looked up on its own face.
+            let s = (i as f32 + 0.5) / w as f32 * 2.0 - 1.0;
+            let t = (j as f32 + 0.5) / h as f32 * 2.0 - 1.0;
+            let (f2, uv2) = cube_face(cube_direction(face, s, t));
+            let x = floor_i32(uv2.x * w as f32).clamp(0, w as i32 - 1) as u32;
+            let y = floor_i32(uv2.y * h as f32).clamp(0, h as i32 - 1) as u32;
+            tex.fetch_layer(level, x, y, f2)
+        };
+        let u = uv.x * w as f32;
+        let v = uv.y * h as f32;
+        match f {
+            Filter::Nearest => texel(
+                floor_i32(u).clamp(0, w as i32 - 1),
+                floor_i32(v).clamp(0, h as i32 - 1),
+            ),
+            Filter::Linear => {
+                let (u, v) = (u - 0.5, v - 0.5);
+                let (i0, j0) = (floor_i32(u), floor_i32(v));
+                let (a, b) = (fract(u), fract(v));
+                let top = texel(i0, j0) + (texel(i0 + 1, j0) - texel(i0, j0)) * a;
+                let bottom = texel(i0, j0 + 1) + (texel(i0 + 1, j0 + 1) - texel(i0, j0 + 1)) * a;
                 top + (bottom - top) * b
             }
         }
@@ -238,6 +464,68 @@ impl Sampler {
                 top * (1.0 - b) + bottom * b
             }
         }
+    }
+}
+
+/// The cube face and its (u, v) in [0, 1] for a direction, by the seed's rule: the
+/// component largest in magnitude and its sign choose the face (+X, -X, +Y, -Y, +Z, -Z = 0..5);
+/// the other two, divided by it, give u and v as in OpenGL's and Vulkan's table. Ties go to
+/// x before y before z.
+///
+/// ```
+/// use protok::{cube_face, glam::{Vec2, Vec3}};
+/// assert_eq!(cube_face(Vec3::new(0.0, 0.0, -2.0)), (5, Vec2::new(0.5, 0.5)));
+/// assert_eq!(cube_face(Vec3::new(1.0, 1.0, 0.0)).0, 0); // tie: x wins
+/// ```
+#[inline]
+pub fn cube_face(dir: Vec3) -> (u32, Vec2) {
+    let a = dir.abs();
+    let face = if a.x >= a.y && a.x >= a.z {
+        if dir.x >= 0.0 {
+            0
+        } else {
+            1
+        }
+    } else if a.y >= a.z {
+        if dir.y >= 0.0 {
+            2
+        } else {
+            3
+        }
+    } else if dir.z >= 0.0 {
+        4
+    } else {
+        5
+    };
+    (face, cube_face_uv(face, dir))
+}
+
+/// (u, v) of a direction projected on a given face (it may fall outside [0, 1]).
+#[inline]
+pub fn cube_face_uv(face: u32, d: Vec3) -> Vec2 {
+    // (sc, tc, ma) per face: OpenGL 4.5 table 8.19.
+    let (sc, tc, ma) = match face {
+        0 => (-d.z, -d.y, d.x),
+        1 => (d.z, -d.y, -d.x),
+        2 => (d.x, d.z, d.y),
+        3 => (d.x, -d.z, -d.y),
+        4 => (d.x, -d.y, d.z),
+        _ => (-d.x, -d.y, -d.z),
+    };
+    let m = ma.abs().max(f32::MIN_POSITIVE);
+    Vec2::new(0.5 * (sc / m + 1.0), 0.5 * (tc / m + 1.0))
+}
+
+/// The direction through face coordinates (s, t) in [-1, 1] of a face (inverse of the table).
+#[inline]
+pub fn cube_direction(face: u32, s: f32, t: f32) -> Vec3 {
+    match face {
+        0 => Vec3::new(1.0, -t, -s),
+        1 => Vec3::new(-1.0, -t, s),
+        2 => Vec3::new(s, 1.0, t),
+        3 => Vec3::new(s, -1.0, -t),
+        4 => Vec3::new(s, -t, 1.0),
+        _ => Vec3::new(-s, -t, -1.0),
     }
 }
 

@@ -174,6 +174,9 @@ impl ColorTarget {
                     ColorFormat::Rgba8Unorm | ColorFormat::Rgba8Srgb => out.extend_from_slice(b),
                     ColorFormat::R8Unorm => out.extend_from_slice(&[b[0], 0, 0, 255]),
                     ColorFormat::Rg8Unorm => out.extend_from_slice(&[b[0], b[1], 0, 255]),
+                    ColorFormat::Rgb8Unorm | ColorFormat::Rgb8Srgb => {
+                        out.extend_from_slice(&[b[0], b[1], b[2], 255])
+                    }
                     _ => {
                         let c = self.format.decode(b);
                         out.extend_from_slice(&[

@@ -1,8 +1,9 @@
 //! Textures: images with mip chains that shader stages sample.
 //!
-//! Stage: resources, read by the sampler (see [`sampler`](super::sampler)). Texels are stored
-//! in their format (so an RGBA8 texture costs 4 bytes a texel) and decoded to linear `Vec4` on
-//! fetch; sRGB textures decode before filtering. Anything with texels implements
+//! Stage: resources, read by the sampler (see [`sampler`](super::sampler)). A texture is 2D,
+//! a 2D array, 3D (a flipbook: w = time) or a cube map (6 faces), with a mip chain. Texels are
+//! stored in their format (an RGBA8 texture costs 4 bytes a texel) and decoded to linear
+//! `Vec4` on fetch; sRGB textures decode before filtering. Anything with texels implements
 //! [`TexelSource`]: textures, and render targets themselves, so a pass can sample what the
 //! previous pass rendered without a copy (depth targets too, as shadow maps).
 use crate::error::{Error, Result};
@@ -10,8 +11,25 @@ use crate::resources::format::ColorFormat;
 use crate::resources::target::{ColorTarget, DepthStencilTarget};
 use glam::Vec4;
 
-/// The largest texture dimension accepted (as most GPUs).
+/// The largest texture width, height or depth accepted (as most GPUs).
 pub const MAX_TEXTURE_DIMENSION: u32 = 16_384;
+/// The largest number of array layers.
+pub const MAX_TEXTURE_LAYERS: u32 = 2048;
+/// The largest number of texels of one texture (level 0), 2^28 (1 GiB of RGBA8).
+pub const MAX_TEXTURE_TEXELS: u64 = 1 << 28;
+
+/// What a texture is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TextureKind {
+    /// One image per level.
+    D2,
+    /// `layers` images per level, sampled by layer index.
+    D2Array,
+    /// A volume; its depth halves with each level like width and height.
+    D3,
+    /// Six square faces, in the order +X, -X, +Y, -Y, +Z, -Z.
+    Cube,
+}
 
 /// Anything a sampler can read texels from.
 pub trait TexelSource: Sync {
@@ -19,8 +37,17 @@ pub trait TexelSource: Sync {
     fn levels(&self) -> u32;
     /// Width and height of a level.
     fn level_size(&self, level: u32) -> (u32, u32);
-    /// The texel at integer coordinates inside the level, decoded to linear RGBA.
+    /// The texel at integer coordinates inside level `level`, layer (or slice, or face) 0,
+    /// decoded to linear RGBA.
     fn fetch(&self, level: u32, x: u32, y: u32) -> Vec4;
+    /// Layers (arrays), slices (3D: the level's depth) or faces (cube: 6) of a level.
+    fn layers(&self, _level: u32) -> u32 {
+        1
+    }
+    /// The texel at (x, y) of a layer, slice or face.
+    fn fetch_layer(&self, level: u32, x: u32, y: u32, _layer: u32) -> Vec4 {
+        self.fetch(level, x, y)
+    }
 }
 
 /// One mip level.
@@ -30,76 +57,208 @@ pub struct MipLevel {
     pub width: u32,
     /// Height in texels.
     pub height: u32,
-    /// Row-major texels, row 0 first (texture coordinate v = 0).
+    /// Layers (arrays, cube faces) or depth (3D).
+    pub depth: u32,
+    /// Texels: layer-major, then row-major with row 0 first (texture coordinate v = 0).
     pub data: Vec<u8>,
 }
 
-/// A 2D texture with an optional mip chain.
+impl MipLevel {
+    /// A 2D level.
+    pub fn new(width: u32, height: u32, data: Vec<u8>) -> Self {
+        MipLevel {
+            width,
+            height,
+            depth: 1,
+            data,
+        }
+    }
+}
+
+/// A texture with a mip chain.
 #[derive(Clone, Debug)]
 pub struct Texture {
+    kind: TextureKind,
     format: ColorFormat,
     levels: Vec<MipLevel>,
 }
 
-fn check_dims(width: u32, height: u32) -> Result<()> {
-    if width == 0 || height == 0 || width > MAX_TEXTURE_DIMENSION || height > MAX_TEXTURE_DIMENSION
-    {
-        return Err(Error::InvalidSize {
-            what: "texture",
-            width,
-            height,
-            why: format!("each dimension must be in 1..={MAX_TEXTURE_DIMENSION}"),
+fn check_dims(kind: TextureKind, width: u32, height: u32, depth: u32) -> Result<()> {
+    let bad = |why: String| Error::InvalidSize {
+        what: "texture",
+        width,
+        height,
+        why,
+    };
+    if width == 0 || height == 0 || depth == 0 {
+        return Err(bad(format!(
+            "every dimension must be at least 1 (depth or layers {depth})"
+        )));
+    }
+    if width > MAX_TEXTURE_DIMENSION || height > MAX_TEXTURE_DIMENSION {
+        return Err(bad(format!(
+            "each side must be at most {MAX_TEXTURE_DIMENSION}"
+        )));
+    }
+    match kind {
+        TextureKind::D3 if depth > MAX_TEXTURE_DIMENSION => {
+            return Err(bad(format!(
+                "depth {depth} exceeds {MAX_TEXTURE_DIMENSION}"
+            )))
+        }
+        TextureKind::D2Array if depth > MAX_TEXTURE_LAYERS => {
+            return Err(bad(format!("{depth} layers exceed {MAX_TEXTURE_LAYERS}")))
+        }
+        TextureKind::Cube if width != height || depth != 6 => {
+            return Err(bad(format!(
+                "a cube map needs 6 square faces, got {depth} of {width}x{height}"
+            )))
+        }
+        TextureKind::D2 if depth != 1 => return Err(bad("a 2D texture has one layer".into())),
+        _ => {}
+    }
+    let texels = width as u64 * height as u64 * depth as u64;
+    if texels > MAX_TEXTURE_TEXELS {
+        return Err(Error::LimitExceeded {
+            what: "texture texels",
+            value: texels,
+            limit: MAX_TEXTURE_TEXELS,
         });
     }
     Ok(())
 }
 
 impl Texture {
-    /// A texture of one level from texels in `format` (row-major, row 0 at v = 0).
+    /// A 2D texture of one level from texels in `format` (row-major, row 0 at v = 0).
     ///
     /// ```
-    /// use protok::{ColorFormat, resources::texture::{Texture, TexelSource}};
+    /// use protok::{ColorFormat, Texture, TexelSource};
     /// let t = Texture::new(2, 1, ColorFormat::Rgba8Unorm, vec![255, 0, 0, 255, 0, 0, 255, 255]).unwrap();
     /// assert_eq!(t.fetch(0, 1, 0).z, 1.0);
     /// ```
     pub fn new(width: u32, height: u32, format: ColorFormat, data: Vec<u8>) -> Result<Self> {
-        Self::from_levels(
+        Self::from_levels(format, vec![MipLevel::new(width, height, data)])
+    }
+
+    /// A 2D texture from explicit levels (each half the previous, rounded down, at least 1).
+    pub fn from_levels(format: ColorFormat, levels: Vec<MipLevel>) -> Result<Self> {
+        Self::with_kind(TextureKind::D2, format, levels)
+    }
+
+    /// A 2D array of `layers` images (`data` layer after layer).
+    pub fn new_array(
+        width: u32,
+        height: u32,
+        layers: u32,
+        format: ColorFormat,
+        data: Vec<u8>,
+    ) -> Result<Self> {
+        Self::with_kind(
+            TextureKind::D2Array,
             format,
             vec![MipLevel {
                 width,
                 height,
+                depth: layers,
                 data,
             }],
         )
     }
 
-    /// A texture from explicit levels (each half the previous, rounded down, at least 1).
-    pub fn from_levels(format: ColorFormat, levels: Vec<MipLevel>) -> Result<Self> {
+    /// A 3D texture (`data` slice after slice; slice w = (k + 0.5) / depth).
+    pub fn new_3d(
+        width: u32,
+        height: u32,
+        depth: u32,
+        format: ColorFormat,
+        data: Vec<u8>,
+    ) -> Result<Self> {
+        Self::with_kind(
+            TextureKind::D3,
+            format,
+            vec![MipLevel {
+                width,
+                height,
+                depth,
+                data,
+            }],
+        )
+    }
+
+    /// A cube map from six square faces in the order +X, -X, +Y, -Y, +Z, -Z, each
+    /// oriented as OpenGL and Vulkan define (see [`cube_face`](super::sampler::cube_face)).
+    pub fn new_cube(size: u32, format: ColorFormat, faces: [Vec<u8>; 6]) -> Result<Self> {
+        let data = faces.concat();
+        Self::with_kind(
+            TextureKind::Cube,
+            format,
+            vec![MipLevel {
+                width: size,
+                height: size,
+                depth: 6,
+                data,
+            }],
+        )
+    }
+
+    /// A texture of any kind from explicit levels, validated.
+    pub fn with_kind(
+        kind: TextureKind,
+        format: ColorFormat,
+        levels: Vec<MipLevel>,
+    ) -> Result<Self> {
         let Some(first) = levels.first() else {
             return Err(Error::Texture("a texture needs at least one level".into()));
         };
-        check_dims(first.width, first.height)?;
+        check_dims(kind, first.width, first.height, first.depth)?;
+        let full =
+            Self::full_chain_levels(first.width, first.height).max(if kind == TextureKind::D3 {
+                Self::full_chain_levels(first.depth, 1)
+            } else {
+                1
+            });
+        if levels.len() as u32 > full {
+            return Err(Error::Texture(format!(
+                "{} levels given, a {}x{} texture has at most {full}",
+                levels.len(),
+                first.width,
+                first.height
+            )));
+        }
         let bpp = format.bytes_per_pixel();
         for (i, l) in levels.iter().enumerate() {
             let w = (first.width >> i).max(1);
             let h = (first.height >> i).max(1);
-            if l.width != w || l.height != h {
+            let d = if kind == TextureKind::D3 {
+                (first.depth >> i).max(1)
+            } else {
+                first.depth
+            };
+            if l.width != w || l.height != h || l.depth != d {
                 return Err(Error::Texture(format!(
-                    "level {i} is {}x{}, expected {w}x{h}",
-                    l.width, l.height
+                    "level {i} is {}x{}x{}, expected {w}x{h}x{d}",
+                    l.width, l.height, l.depth
                 )));
             }
-            let need = (w as usize) * (h as usize) * bpp;
+            let need = w as usize * h as usize * d as usize * bpp;
             if l.data.len() != need {
                 return Err(Error::Texture(format!(
-                    "level {i} ({w}x{h} {format:?}) has {} bytes, expected {need}",
+                    "level {i} ({w}x{h}x{d} {format:?}) has {} bytes, expected {need}",
                     l.data.len()
                 )));
             }
         }
-        Ok(Texture { format, levels })
+        Ok(Texture {
+            kind,
+            format,
+            levels,
+        })
     }
 
+    /// What the texture is.
+    pub fn kind(&self) -> TextureKind {
+        self.kind
+    }
     /// The texel format.
     pub fn format(&self) -> ColorFormat {
         self.format
@@ -112,11 +271,16 @@ impl Texture {
     pub fn height(&self) -> u32 {
         self.levels[0].height
     }
+    /// Depth (3D) or layers (arrays, cube: 6) of level 0.
+    pub fn depth(&self) -> u32 {
+        self.levels[0].depth
+    }
     /// The levels.
     pub fn mip_levels(&self) -> &[MipLevel] {
         &self.levels
     }
-    /// Bytes of texel storage over all levels (a full chain costs about 1/3 more than level 0).
+    /// Bytes of texel storage over all levels (a full 2D chain costs about 1/3 more than
+    /// level 0; a 3D chain about 1/7).
     pub fn memory_bytes(&self) -> usize {
         self.levels.iter().map(|l| l.data.len()).sum()
     }
@@ -126,18 +290,37 @@ impl Texture {
         32 - width.max(height).max(1).leading_zeros()
     }
 
-    /// Replaces levels 1.. with a full chain down to 1x1, each texel the box-filtered average
-    /// of its footprint in the previous level, computed in linear space (sRGB decoded first).
-    /// For even sizes that is the 2x2 average; odd sizes weight the partly covered texels by
-    /// their coverage, so nothing is dropped or shifted.
+    /// The texel at integer coordinates, or transparent black outside the level, layer or
+    /// level range (`texelFetch` with Vulkan's robust image access).
+    pub fn texel_fetch(&self, level: i32, x: i32, y: i32, layer: i32) -> Vec4 {
+        let Some(l) = usize::try_from(level).ok().and_then(|i| self.levels.get(i)) else {
+            return Vec4::ZERO;
+        };
+        let inside = |v: i32, n: u32| v >= 0 && (v as u32) < n;
+        if !(inside(x, l.width) && inside(y, l.height) && inside(layer, l.depth)) {
+            return Vec4::ZERO;
+        }
+        self.fetch_layer(level as u32, x as u32, y as u32, layer as u32)
+    }
+
+    /// Replaces levels 1.. with a full chain down to 1x1(x1), each texel the box-filtered
+    /// average of its footprint in the previous level, computed in linear space (sRGB decoded
+    /// first). For even sizes that is the 2x2 (2x2x2 in 3D) average; odd sizes weight the
+    /// partly covered texels by their coverage, so nothing is dropped or shifted. Arrays and
+    /// cube maps filter each layer on its own.
     pub fn generate_mipmaps(&mut self) {
         self.levels.truncate(1);
-        let n = Self::full_chain_levels(self.width(), self.height());
+        let is3d = self.kind == TextureKind::D3;
+        let mut n = Self::full_chain_levels(self.width(), self.height());
+        if is3d {
+            n = n.max(Self::full_chain_levels(self.depth(), 1));
+        }
         let bpp = self.format.bytes_per_pixel();
         for _ in 1..n {
             let src = self.levels.last().expect("level 0 exists");
-            let (sw, sh) = (src.width, src.height);
+            let (sw, sh, sd) = (src.width, src.height, src.depth);
             let (dw, dh) = ((sw / 2).max(1), (sh / 2).max(1));
+            let dd = if is3d { (sd / 2).max(1) } else { sd };
             let decoded: Vec<Vec4> = src
                 .data
                 .chunks_exact(bpp)
@@ -145,22 +328,34 @@ impl Texture {
                 .collect();
             let wx = footprints(sw, dw);
             let wy = footprints(sh, dh);
-            let mut data = vec![0u8; (dw * dh) as usize * bpp];
-            for (y, row) in wy.iter().enumerate() {
-                for (x, col) in wx.iter().enumerate() {
-                    let mut acc = Vec4::ZERO;
-                    for &(sy, fy) in row {
-                        for &(sx, fx) in col {
-                            acc += decoded[sy * sw as usize + sx] * (fx * fy);
+            // Layers of arrays and cubes map one to one.
+            let wz = if is3d {
+                footprints(sd, dd)
+            } else {
+                (0..sd as usize).map(|z| vec![(z, 1.0)]).collect()
+            };
+            let mut data = vec![0u8; (dw * dh * dd) as usize * bpp];
+            let (sw, sh) = (sw as usize, sh as usize);
+            for (z, slab) in wz.iter().enumerate() {
+                for (y, row) in wy.iter().enumerate() {
+                    for (x, col) in wx.iter().enumerate() {
+                        let mut acc = Vec4::ZERO;
+                        for &(sz, fz) in slab {
+                            for &(sy, fy) in row {
+                                for &(sx, fx) in col {
+                                    acc += decoded[(sz * sh + sy) * sw + sx] * (fx * fy * fz);
+                                }
+                            }
                         }
+                        let i = ((z * dh as usize + y) * dw as usize + x) * bpp;
+                        self.format.encode(acc, &mut data[i..i + bpp]);
                     }
-                    let i = (y * dw as usize + x) * bpp;
-                    self.format.encode(acc, &mut data[i..i + bpp]);
                 }
             }
             self.levels.push(MipLevel {
                 width: dw,
                 height: dh,
+                depth: dd,
                 data,
             });
         }
@@ -193,15 +388,25 @@ impl TexelSource for Texture {
     fn levels(&self) -> u32 {
         self.levels.len() as u32
     }
+    #[inline]
     fn level_size(&self, level: u32) -> (u32, u32) {
         let l = &self.levels[level as usize];
         (l.width, l.height)
     }
     #[inline]
     fn fetch(&self, level: u32, x: u32, y: u32) -> Vec4 {
+        self.fetch_layer(level, x, y, 0)
+    }
+    #[inline]
+    fn layers(&self, level: u32) -> u32 {
+        self.levels[level as usize].depth
+    }
+    #[inline]
+    fn fetch_layer(&self, level: u32, x: u32, y: u32, layer: u32) -> Vec4 {
         let l = &self.levels[level as usize];
         let bpp = self.format.bytes_per_pixel();
-        let i = (y as usize * l.width as usize + x as usize) * bpp;
+        let i = ((layer as usize * l.height as usize + y as usize) * l.width as usize + x as usize)
+            * bpp;
         self.format.decode(&l.data[i..i + bpp])
     }
 }
@@ -253,6 +458,14 @@ mod tests {
     }
 
     #[test]
+    fn odd_levels_weight_partial_texels() {
+        // 3 texels 0, 90, 180 -> one texel: each covers 1/3 of the footprint: 90.
+        let mut t = Texture::new(3, 1, ColorFormat::R8Unorm, vec![0, 90, 180]).unwrap();
+        t.generate_mipmaps();
+        assert_eq!(t.mip_levels()[1].data, vec![90]);
+    }
+
+    #[test]
     fn full_chain_costs_about_a_third_more() {
         let mut t =
             Texture::new(256, 256, ColorFormat::Rgba8Unorm, vec![0; 256 * 256 * 4]).unwrap();
@@ -274,8 +487,35 @@ mod tests {
     }
 
     #[test]
-    fn bad_levels_are_errors() {
+    fn three_d_chains_halve_depth_and_arrays_keep_layers() {
+        let mut v = Texture::new_3d(4, 4, 8, ColorFormat::R8Unorm, vec![7; 128]).unwrap();
+        v.generate_mipmaps();
+        let d: Vec<u32> = v.mip_levels().iter().map(|l| l.depth).collect();
+        assert_eq!(d, vec![8, 4, 2, 1]);
+        let mut a = Texture::new_array(4, 4, 3, ColorFormat::R8Unorm, vec![7; 48]).unwrap();
+        a.generate_mipmaps();
+        assert!(a.mip_levels().iter().all(|l| l.depth == 3));
+    }
+
+    #[test]
+    fn bad_sizes_and_levels_are_errors() {
         assert!(Texture::new(0, 4, ColorFormat::R8Unorm, vec![]).is_err());
         assert!(Texture::new(2, 2, ColorFormat::R8Unorm, vec![0; 3]).is_err());
+        let e = Texture::new(20_000, 1, ColorFormat::R8Unorm, vec![]).unwrap_err();
+        assert!(e.to_string().contains("20000x1"), "{e}");
+        let faces: [Vec<u8>; 6] = std::array::from_fn(|_| vec![0u8; 4 * 2]);
+        assert!(Texture::new_cube(2, ColorFormat::R8Unorm, faces).is_err());
+        let e = Texture::new_3d(16_384, 16_384, 16, ColorFormat::R8Unorm, vec![]).unwrap_err();
+        assert!(e.to_string().contains("texture texels"), "{e}");
+    }
+
+    #[test]
+    fn texel_fetch_is_robust() {
+        let t = Texture::new(2, 2, ColorFormat::R8Unorm, vec![10, 20, 30, 40]).unwrap();
+        assert_eq!(t.texel_fetch(0, 1, 1, 0).x, 40.0 / 255.0);
+        assert_eq!(t.texel_fetch(0, 2, 0, 0), Vec4::ZERO);
+        assert_eq!(t.texel_fetch(0, -1, 0, 0), Vec4::ZERO);
+        assert_eq!(t.texel_fetch(1, 0, 0, 0), Vec4::ZERO);
+        assert_eq!(t.texel_fetch(0, 0, 0, 1), Vec4::ZERO);
     }
 }

@@ -11,7 +11,7 @@ the reported ratio is the median of the per-round ratios, because these machines
 """
 import argparse, json, os, statistics, subprocess, sys, platform, datetime
 
-WORKLOADS = ["fill", "tris", "phong_tex", "shadow", "blend"]
+WORKLOADS = ["fill", "tris", "phong_tex", "shadow", "blend"]  # the ones bench.py runs
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 

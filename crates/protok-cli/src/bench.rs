@@ -22,7 +22,18 @@ pub const WIDTH: u32 = 1920;
 pub const HEIGHT: u32 = 1080;
 
 /// Names of the workloads, in the order they run.
-pub const WORKLOADS: &[&str] = &["fill", "tris", "phong_tex", "shadow", "blend"];
+pub const WORKLOADS: &[&str] = &[
+    "fill",
+    "tris",
+    "phong_tex",
+    "shadow",
+    "blend",
+    "tex_bilinear",
+    "tex_trilinear",
+];
+
+/// The workloads that llvmpipe's anchor (`bench.py`) also runs.
+pub const PEER_WORKLOADS: &[&str] = &["fill", "tris", "phong_tex", "shadow", "blend"];
 
 /// The result of one workload.
 #[derive(Clone, Debug)]
@@ -39,6 +50,8 @@ pub struct BenchResult {
     pub threads: usize,
     /// Fragments per frame for Mpix/s (fill, blend).
     pub fragments: Option<u64>,
+    /// Texture samples per frame for Msamples/s (texture workloads).
+    pub samples: Option<u64>,
     /// The last frame.
     pub image: ColorTarget,
 }
@@ -81,6 +94,9 @@ impl BenchResult {
         });
         if let Some(f) = self.fragments {
             o["mpix_per_s"] = serde_json::json!(round3(f as f64 / med / 1000.0));
+        }
+        if let Some(n) = self.samples {
+            o["msamples_per_s"] = serde_json::json!(round3(n as f64 / med / 1000.0));
         }
         if self.name == "tris" {
             o["mtri_per_s"] = serde_json::json!(round3(self.triangles as f64 / med / 1000.0));
@@ -166,6 +182,21 @@ impl FragmentShader for ConstFs {
     #[inline(always)]
     fn shade(&self, _: &Fragment<()>) -> Option<Vec4> {
         Some(self.0)
+    }
+}
+
+/// `texture(tex, uv)` and nothing else.
+struct TextureOnly<'a> {
+    tex: &'a Texture,
+    sampler: Sampler,
+}
+impl FragmentShader for TextureOnly<'_> {
+    type Varyings = ColorUv;
+    type Output = Vec4;
+    const MAY_DISCARD: bool = false;
+    #[inline(always)]
+    fn shade(&self, f: &Fragment<ColorUv>) -> Option<Vec4> {
+        Some(f.texture(&self.sampler, self.tex, |v| v.uv))
     }
 }
 
@@ -347,6 +378,7 @@ pub fn run(name: &str, device: &Device, opts: &BenchOptions) -> Result<BenchResu
     };
     let err = |e: protok::Error| format!("{name}: {e}");
     let mut failure: Option<String> = None;
+    let mut samples = None;
     let (frame_ms, pass_ms, triangles, fragments) = match name {
         "fill" => {
             let zs: Vec<f32> = (0..8).map(|k| 0.9 - 0.1 * k as f32).collect();
@@ -524,6 +556,50 @@ pub fn run(name: &str, device: &Device, opts: &BenchOptions) -> Result<BenchResu
             });
             (t, ps, 16, Some(16_588_800))
         }
+        "tex_bilinear" | "tex_trilinear" => {
+            // A full-screen quad sampling the 1024² checker at 1.6 texels per pixel along x
+            // (minified: trilinear blends levels 0 and 1).
+            let tex = bench_checker();
+            let (u1, v1) = (3.0, 3.0 * HEIGHT as f32 / WIDTH as f32);
+            let quad: Vec<ColorVertex> = [
+                (-1.0, -1.0, 0.0, v1),
+                (1.0, -1.0, u1, v1),
+                (-1.0, 1.0, 0.0, 0.0),
+                (1.0, 1.0, u1, 0.0),
+            ]
+            .iter()
+            .map(|&(x, y, u, v)| ColorVertex {
+                pos: Vec4::new(x, y, 0.0, 1.0),
+                color: Vec4::ONE,
+                uv: Vec2::new(u, v),
+            })
+            .collect();
+            let idx = [0u32, 1, 2, 2, 1, 3];
+            let sampler = if name == "tex_bilinear" {
+                Sampler::BILINEAR
+            } else {
+                Sampler::TRILINEAR
+            };
+            let fs = TextureOnly { tex: &tex, sampler };
+            let p = gl_pipeline();
+            let (t, ps) = time_frames(opts, || {
+                let t0 = Instant::now();
+                clear(&mut color, &mut depth);
+                let r = device.draw(
+                    &mut RenderTargets::new().color(&mut color),
+                    &p,
+                    &PassThrough,
+                    &fs,
+                    &Draw::new(&quad).indexed(Indices::U32(&idx)),
+                );
+                if let Err(e) = r {
+                    failure.get_or_insert(err(e));
+                }
+                vec![ms_since(t0)]
+            });
+            samples = Some(WIDTH as u64 * HEIGHT as u64);
+            (t, ps, 2, None)
+        }
         other => {
             return Err(format!(
                 "unknown workload '{other}'; the workloads are {}",
@@ -545,6 +621,7 @@ pub fn run(name: &str, device: &Device, opts: &BenchOptions) -> Result<BenchResu
         },
         threads,
         fragments,
+        samples,
         image: color,
     })
 }

@@ -51,11 +51,20 @@ impl Wrap {
     /// Maps integer texel coordinate `i` of a level of `size` texels; `None` = border.
     #[inline(always)]
     pub fn texel(self, i: i32, size: u32) -> Option<u32> {
+        // Inside the level every mode is the identity (the common case, no division).
+        if (i as u32) < size {
+            return Some(i as u32);
+        }
         let n = size as i32;
         match self {
+            Wrap::Repeat if size.is_power_of_two() => Some((i & (n - 1)) as u32),
             Wrap::Repeat => Some(i.rem_euclid(n) as u32),
             Wrap::MirroredRepeat => {
-                let t = i.rem_euclid(2 * n);
+                let t = if size.is_power_of_two() {
+                    i & (2 * n - 1)
+                } else {
+                    i.rem_euclid(2 * n)
+                };
                 Some(if t >= n { 2 * n - 1 - t } else { t } as u32)
             }
             Wrap::ClampToEdge => Some(i.clamp(0, n - 1) as u32),

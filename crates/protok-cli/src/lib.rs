@@ -2,4 +2,5 @@
 //! conformance), the benchmark workloads, and the programs they use.
 pub mod bench;
 pub mod programs;
+pub mod render_cmd;
 pub mod trace;

@@ -2,6 +2,7 @@
 use clap::{Parser, Subcommand};
 use protok::Device;
 use protok_cli::bench::{self, BenchOptions, WORKLOADS};
+use protok_cli::render_cmd;
 use protok_cli::trace::Trace;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -19,6 +20,39 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Render a built-in scene or a glTF/OBJ file to PNG (sRGB) or EXR (linear).
+    ///
+    /// With --frames the camera turns about the scene (a turntable of 120 frames) and each
+    /// frame is written as OUT_NNNN.png; --shard K/N renders only every N-th frame from the
+    /// K-th (0-based), so a job array can split an animation across machines.
+    Render {
+        /// A built-in scene (shapes, teapot, materials, bricks, terrain, alpha, lights) or a
+        /// .gltf, .glb or .obj file. Default: shapes.
+        scene: Option<String>,
+        /// Output size.
+        #[arg(long, default_value = "960x540", value_name = "WxH")]
+        size: String,
+        /// Supersampling factor per axis (1..=8).
+        #[arg(long, default_value_t = 1)]
+        ssaa: u32,
+        /// Frames A..B (inclusive) of the turntable animation.
+        #[arg(long, value_name = "A..B")]
+        frames: Option<String>,
+        /// Render only shard K of N (0 <= K < N) of the frames.
+        #[arg(long, value_name = "K/N")]
+        shard: Option<String>,
+        /// The scene camera to use (index; default: the first, or one framing the scene).
+        #[arg(long)]
+        camera: Option<usize>,
+        /// Output file (.png or .exr).
+        #[arg(long, short, default_value = "render.png")]
+        out: PathBuf,
+        /// Worker threads (0 = all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+    },
+    /// List the built-in scenes.
+    Scenes,
     /// Run the benchmark workloads (fill, tris, phong_tex, shadow, blend) and report times.
     Bench {
         /// Run only this workload (repeatable).
@@ -66,6 +100,52 @@ fn main() -> ExitCode {
 
 fn run(cli: Cli) -> Result<(), String> {
     match cli.command {
+        Command::Render {
+            scene,
+            size,
+            ssaa,
+            frames,
+            shard,
+            camera,
+            out,
+            threads,
+        } => {
+            if !(1..=8).contains(&ssaa) {
+                return Err(format!("ssaa {ssaa}: expected 1..=8"));
+            }
+            let job = render_cmd::RenderJob {
+                scene: scene.unwrap_or_else(|| protok_scene::builtin::DEFAULT_SCENE.to_string()),
+                size: render_cmd::parse_size(&size)?,
+                ssaa,
+                frames: frames
+                    .as_deref()
+                    .map(render_cmd::parse_frames)
+                    .transpose()?,
+                shard: shard.as_deref().map(render_cmd::parse_shard).transpose()?,
+                out,
+                camera,
+                threads,
+            };
+            let t = std::time::Instant::now();
+            let files =
+                render_cmd::run(&job, std::io::IsTerminal::is_terminal(&std::io::stderr()))?;
+            eprintln!(
+                "protok: {} frame(s) in {:.2} s{}",
+                files.len(),
+                t.elapsed().as_secs_f64(),
+                files
+                    .first()
+                    .map(|f| format!(", first {}", f.display()))
+                    .unwrap_or_default()
+            );
+            Ok(())
+        }
+        Command::Scenes => {
+            for (name, what) in protok_scene::builtin::SCENES {
+                println!("{name:<10} {what}");
+            }
+            Ok(())
+        }
         Command::Bench {
             workloads,
             threads,

@@ -38,7 +38,7 @@ fn checker(size: u32, cell: u32) -> Texture {
     let mut data = Vec::new();
     for y in 0..size {
         for x in 0..size {
-            let on = (x / cell + y / cell) % 2 == 0;
+            let on = (x / cell + y / cell).is_multiple_of(2);
             data.extend_from_slice(if on {
                 &[235, 235, 235, 255]
             } else {

@@ -73,6 +73,14 @@ impl Texture {
         let reader = image::ImageReader::new(std::io::Cursor::new(bytes))
             .with_guessed_format()
             .map_err(|e| io_err(here, format!("cannot read: {e}")))?;
+        // A JPEG cut short in its entropy-coded data still decodes (the decoder fills the
+        // missing blocks): require the end-of-image marker near the end of the file.
+        if reader.format() == Some(image::ImageFormat::Jpeg) {
+            let tail = &bytes[bytes.len().saturating_sub(4096)..];
+            if !tail.windows(2).any(|w| w == [0xFF, 0xD9]) {
+                return Err(io_err(here, "truncated JPEG: no end-of-image marker"));
+            }
+        }
         if reader.format().is_none() {
             return Err(io_err(
                 here,

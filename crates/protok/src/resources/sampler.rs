@@ -211,8 +211,14 @@ impl Sampler {
             } else {
                 (py, px, ddy)
             };
-            if pmin > 0.0 && pmax > pmin && pmax.is_finite() {
-                let n = (pmax / pmin).min(self.max_anisotropy.min(16.0));
+            if pmax > pmin && pmax.is_finite() {
+                // A degenerate footprint (pmin = 0) has an infinite ratio: the most probes.
+                let ratio = if pmin > 0.0 {
+                    pmax / pmin
+                } else {
+                    f32::INFINITY
+                };
+                let n = ratio.min(self.max_anisotropy.min(16.0));
                 let n = n as u32 + (n.fract() > 0.0) as u32; // ceil
                 if n > 1 {
                     let lambda = ((pmax / n as f32).log2() + self.lod_bias)

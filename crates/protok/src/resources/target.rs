@@ -127,6 +127,30 @@ impl ColorTarget {
         }
     }
 
+    /// Uploads an image of stored-format pixels, row-major from the top row
+    /// (`width * height * bytes_per_pixel` bytes).
+    pub fn write_pixels(&mut self, bytes: &[u8]) -> Result<()> {
+        let bpp = self.format.bytes_per_pixel();
+        let need = (self.width() * self.height()) as usize * bpp;
+        if bytes.len() != need {
+            return Err(Error::InvalidState(format!(
+                "colour target upload: {} bytes for a {}x{} {:?} target, expected {need}",
+                bytes.len(),
+                self.width(),
+                self.height(),
+                self.format
+            )));
+        }
+        for y in 0..self.height() {
+            for x in 0..self.width() {
+                let i = self.grid.index(x, y) * bpp;
+                let j = (y * self.width() + x) as usize * bpp;
+                self.data[i..i + bpp].copy_from_slice(&bytes[j..j + bpp]);
+            }
+        }
+        Ok(())
+    }
+
     /// The stored bytes of pixel (x, y) (row 0 is the top of the image).
     pub fn pixel_bytes(&self, x: u32, y: u32) -> &[u8] {
         let bpp = self.format.bytes_per_pixel();

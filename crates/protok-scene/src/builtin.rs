@@ -1,0 +1,332 @@
+//! Built-in scenes: procedural meshes and textures, so that nothing needs downloading.
+//!
+//! Stage: application data. Each scene shows one part of the material model or of the
+//! pipeline; `protok render NAME` renders it.
+use crate::error::Error;
+use crate::procedural;
+use crate::scene::{AlphaMode, Camera, Light, LightKind, Material, Scene, TextureRef, UvTransform};
+use crate::textures;
+use protok::glam::{Mat4, Quat, Vec3, Vec4};
+use protok::{ColorFormat, Sampler, Texture};
+use std::sync::Arc;
+
+/// Names and one-line descriptions of the built-in scenes.
+pub const SCENES: &[(&str, &str)] = &[
+    ("shapes", "every procedural mesh (plane, cube, UV and ico sphere, torus, cylinder, teapot) under a sun"),
+    ("teapot", "the Utah teapot, from its Bezier patches, on a checkerboard floor"),
+    ("materials", "a grid of spheres from rough to smooth and from dielectric to metal"),
+    ("bricks", "a brick wall: albedo, and a normal map derived from its height map"),
+    ("terrain", "a terrain mesh from a fractal height map, textured by noise"),
+    ("alpha", "alpha modes: opaque, alpha-tested (MASK) and blended (BLEND) cut-outs"),
+    ("lights", "directional, point and spot lights with range falloff"),
+];
+
+/// The default scene of `protok render`.
+pub const DEFAULT_SCENE: &str = "shapes";
+
+fn tex_ref(t: Texture) -> TextureRef {
+    TextureRef {
+        texture: Arc::new(t),
+        sampler: Sampler::TRILINEAR,
+        uv_set: 0,
+        transform: UvTransform::default(),
+    }
+}
+
+fn sun() -> Light {
+    Light {
+        kind: LightKind::Directional,
+        color: Vec3::new(1.0, 0.96, 0.9),
+        intensity: 3.0,
+        range: None,
+        position: Vec3::ZERO,
+        direction: Vec3::new(-0.5, -1.0, -0.6).normalize(),
+    }
+}
+
+fn floor(scene: &mut Scene, size: f32, y: f32) {
+    let checker = textures::checker(256, 32, [200, 200, 200, 255], [90, 90, 100, 255]);
+    let mut floor = tex_ref(checker);
+    floor.transform.scale = protok::glam::Vec2::splat(size / 2.0);
+    let m = scene.add_material(Material {
+        name: "floor".into(),
+        base_color_texture: Some(floor),
+        roughness: 0.8,
+        ..Material::default()
+    });
+    scene.add(
+        Arc::new(procedural::plane(size, 1)),
+        m,
+        Mat4::from_translation(Vec3::new(0.0, y, 0.0)),
+    );
+}
+
+fn colour(name: &str, rgb: Vec3, roughness: f32, metallic: f32) -> Material {
+    Material {
+        name: name.into(),
+        base_color: rgb.extend(1.0),
+        roughness,
+        metallic,
+        ..Material::default()
+    }
+}
+
+/// Builds a built-in scene by name.
+pub fn scene(name: &str) -> Result<Scene, Error> {
+    let mut s = Scene {
+        name: name.to_string(),
+        background: Vec4::new(0.35, 0.45, 0.6, 1.0),
+        ..Scene::default()
+    };
+    match name {
+        "shapes" => {
+            floor(&mut s, 12.0, -1.0);
+            let meshes = [
+                ("cube", procedural::cube(1.4), Vec3::new(0.8, 0.3, 0.25)),
+                (
+                    "uv sphere",
+                    procedural::uv_sphere(0.8, 24, 48),
+                    Vec3::new(0.25, 0.6, 0.3),
+                ),
+                (
+                    "ico sphere",
+                    procedural::ico_sphere(0.8, 2),
+                    Vec3::new(0.3, 0.4, 0.85),
+                ),
+                (
+                    "torus",
+                    procedural::torus(0.6, 0.25, 48, 24),
+                    Vec3::new(0.85, 0.7, 0.2),
+                ),
+                (
+                    "cylinder",
+                    procedural::cylinder(0.6, 1.6, 32),
+                    Vec3::new(0.7, 0.3, 0.7),
+                ),
+                ("teapot", procedural::teapot(8), Vec3::new(0.9, 0.9, 0.9)),
+            ];
+            for (i, (n, mesh, rgb)) in meshes.into_iter().enumerate() {
+                let m = s.add_material(colour(n, rgb, 0.4, 0.0));
+                let x = (i % 3) as f32 * 2.4 - 2.4;
+                let z = (i / 3) as f32 * -2.4 + 1.2;
+                let scale = if n == "teapot" { 0.45 } else { 1.0 };
+                let (lo, _) = mesh.bounds();
+                let lift = -1.0 - lo.y * scale;
+                s.add(
+                    Arc::new(mesh),
+                    m,
+                    Mat4::from_scale_rotation_translation(
+                        Vec3::splat(scale),
+                        Quat::from_rotation_y(0.5),
+                        Vec3::new(x, lift, z),
+                    ),
+                );
+            }
+            s.lights.push(sun());
+        }
+        "teapot" => {
+            floor(&mut s, 10.0, 0.0);
+            let mesh = procedural::teapot(12);
+            let m = s.add_material(colour("porcelain", Vec3::new(0.9, 0.88, 0.82), 0.25, 0.0));
+            s.add(Arc::new(mesh), m, Mat4::IDENTITY);
+            s.lights.push(sun());
+            s.cameras.push(Camera::look_at(
+                Vec3::new(4.0, 3.2, 5.5),
+                Vec3::new(0.0, 1.0, 0.0),
+                0.7,
+                0.1,
+                50.0,
+            ));
+        }
+        "materials" => {
+            let sphere = Arc::new(procedural::uv_sphere(0.45, 32, 64));
+            for row in 0..4 {
+                for col in 0..6 {
+                    let m = s.add_material(colour(
+                        &format!("metal {row} rough {col}"),
+                        Vec3::new(0.95, 0.64, 0.54),
+                        0.05 + col as f32 * 0.18,
+                        row as f32 / 3.0,
+                    ));
+                    s.add(
+                        sphere.clone(),
+                        m,
+                        Mat4::from_translation(Vec3::new(col as f32 - 2.5, 1.5 - row as f32, 0.0)),
+                    );
+                }
+            }
+            s.lights.push(sun());
+            s.lights.push(Light {
+                kind: LightKind::Point,
+                color: Vec3::new(0.6, 0.7, 1.0),
+                intensity: 30.0,
+                range: Some(20.0),
+                position: Vec3::new(-3.0, 2.0, 3.0),
+                direction: Vec3::NEG_Z,
+            });
+            s.cameras.push(Camera::look_at(
+                Vec3::new(0.0, 0.0, 7.0),
+                Vec3::ZERO,
+                0.75,
+                0.1,
+                50.0,
+            ));
+        }
+        "bricks" => {
+            let (albedo, heights, _) = textures::bricks(256);
+            let normal = textures::normal_map_from_height(&heights, 256, 256, 4.0);
+            let mut normal_ref = tex_ref(normal);
+            normal_ref.sampler = Sampler::TRILINEAR;
+            let m = s.add_material(Material {
+                name: "bricks".into(),
+                base_color_texture: Some(tex_ref(albedo)),
+                normal_texture: Some((normal_ref, 1.0)),
+                roughness: 0.9,
+                ..Material::default()
+            });
+            let mut wall = procedural::plane(4.0, 1);
+            wall.transform(&Mat4::from_rotation_x(std::f32::consts::FRAC_PI_2));
+            s.add(Arc::new(wall), m, Mat4::IDENTITY);
+            s.lights.push(Light {
+                kind: LightKind::Directional,
+                color: Vec3::ONE,
+                intensity: 3.0,
+                range: None,
+                position: Vec3::ZERO,
+                direction: Vec3::new(0.8, -0.3, -0.5).normalize(),
+            });
+            s.cameras.push(Camera::look_at(
+                Vec3::new(-1.5, 0.5, 4.0),
+                Vec3::ZERO,
+                0.8,
+                0.1,
+                50.0,
+            ));
+        }
+        "terrain" => {
+            let n = 128;
+            let heights = textures::height_map(n, 7);
+            let mesh = procedural::terrain(&heights, n, n, 10.0, 2.0);
+            let mut tex = tex_ref(textures::noise_texture(256, 5, 3));
+            tex.transform.scale = protok::glam::Vec2::splat(4.0);
+            let m = s.add_material(Material {
+                name: "ground".into(),
+                base_color: Vec4::new(0.55, 0.7, 0.4, 1.0),
+                base_color_texture: Some(tex),
+                roughness: 0.95,
+                ..Material::default()
+            });
+            s.add(Arc::new(mesh), m, Mat4::IDENTITY);
+            s.lights.push(sun());
+            s.cameras.push(Camera::look_at(
+                Vec3::new(7.0, 5.0, 7.0),
+                Vec3::ZERO,
+                0.8,
+                0.1,
+                100.0,
+            ));
+        }
+        "alpha" => {
+            floor(&mut s, 8.0, -1.0);
+            let cutout = circle_texture(128);
+            let quad = {
+                let mut q = procedural::plane(1.6, 1);
+                q.transform(&Mat4::from_rotation_x(std::f32::consts::FRAC_PI_2));
+                Arc::new(q)
+            };
+            for (i, mode) in [AlphaMode::Opaque, AlphaMode::Mask(0.5), AlphaMode::Blend]
+                .into_iter()
+                .enumerate()
+            {
+                let m = s.add_material(Material {
+                    name: format!("{mode:?}"),
+                    base_color: Vec4::new(1.0, 0.6, 0.2, 1.0),
+                    base_color_texture: Some(tex_ref(cutout.clone())),
+                    alpha_mode: mode,
+                    double_sided: true,
+                    ..Material::default()
+                });
+                s.add(
+                    quad.clone(),
+                    m,
+                    Mat4::from_translation(Vec3::new(i as f32 * 2.0 - 2.0, 0.0, 0.0)),
+                );
+            }
+            s.lights.push(sun());
+            s.cameras.push(Camera::look_at(
+                Vec3::new(0.0, 1.0, 5.0),
+                Vec3::ZERO,
+                0.8,
+                0.1,
+                50.0,
+            ));
+        }
+        "lights" => {
+            floor(&mut s, 12.0, 0.0);
+            let m = s.add_material(colour("white", Vec3::splat(0.85), 0.35, 0.0));
+            let sphere = Arc::new(procedural::uv_sphere(0.7, 32, 64));
+            for x in [-2.5f32, 0.0, 2.5] {
+                s.add(
+                    sphere.clone(),
+                    m,
+                    Mat4::from_translation(Vec3::new(x, 0.7, 0.0)),
+                );
+            }
+            s.lights.push(Light {
+                intensity: 0.6,
+                ..sun()
+            });
+            s.lights.push(Light {
+                kind: LightKind::Point,
+                color: Vec3::new(1.0, 0.3, 0.2),
+                intensity: 20.0,
+                range: Some(6.0),
+                position: Vec3::new(-2.5, 2.0, 1.5),
+                direction: Vec3::NEG_Y,
+            });
+            s.lights.push(Light {
+                kind: LightKind::Spot {
+                    inner: 0.25,
+                    outer: 0.45,
+                },
+                color: Vec3::new(0.3, 0.6, 1.0),
+                intensity: 60.0,
+                range: None,
+                position: Vec3::new(2.5, 4.0, 1.0),
+                direction: Vec3::new(0.0, -1.0, -0.25).normalize(),
+            });
+            s.background = Vec4::new(0.03, 0.03, 0.05, 1.0);
+            s.cameras.push(Camera::look_at(
+                Vec3::new(0.0, 3.5, 7.5),
+                Vec3::new(0.0, 0.5, 0.0),
+                0.8,
+                0.1,
+                50.0,
+            ));
+        }
+        other => {
+            let names: Vec<&str> = SCENES.iter().map(|(n, _)| *n).collect();
+            return Err(Error::Unknown(format!(
+                "unknown scene '{other}'; the built-in scenes are {} (or give a .gltf, .glb or .obj file)",
+                names.join(", ")
+            )));
+        }
+    }
+    Ok(s)
+}
+
+/// A white disc on transparent black (linear alpha with a soft one-texel edge).
+fn circle_texture(size: u32) -> Texture {
+    let mut data = Vec::with_capacity((size * size * 4) as usize);
+    let c = size as f32 / 2.0;
+    for y in 0..size {
+        for x in 0..size {
+            let d = ((x as f32 + 0.5 - c).powi(2) + (y as f32 + 0.5 - c).powi(2)).sqrt();
+            let a = (c * 0.9 - d).clamp(0.0, 1.0);
+            data.extend_from_slice(&[255, 255, 255, (a * 255.0) as u8]);
+        }
+    }
+    let mut t = Texture::new(size, size, ColorFormat::Rgba8Srgb, data).expect("valid size");
+    t.generate_mipmaps();
+    t
+}

@@ -1,0 +1,380 @@
+//! glTF 2.0 loading (.gltf and .glb, through the `gltf` crate): the node hierarchy, meshes,
+//! metallic-roughness materials with their textures and samplers, cameras, and the
+//! KHR_lights_punctual, KHR_texture_transform and KHR_materials_unlit extensions.
+//!
+//! Stage: set-up. Errors name the file and the object at fault.
+use crate::error::Error;
+use crate::mesh::Mesh;
+use crate::scene::{
+    AlphaMode, Camera, Light, LightKind, Material, Projection, Scene, TextureRef, UvTransform,
+};
+use gltf::texture::{MagFilter, MinFilter, WrappingMode};
+use protok::glam::{Mat4, Vec2, Vec3, Vec4};
+use protok::{ColorFormat, Filter, MipFilter, Sampler, Texture, Wrap};
+use std::collections::HashMap;
+use std::path::Path;
+use std::sync::Arc;
+
+fn load_err(path: &Path, message: impl Into<String>) -> Error {
+    Error::Load {
+        path: path.display().to_string(),
+        message: message.into(),
+    }
+}
+
+/// Loads a .gltf or .glb file with its buffers and images.
+pub fn load(path: impl AsRef<Path>) -> Result<Scene, Error> {
+    let path = path.as_ref();
+    let (doc, buffers, images) =
+        gltf::import(path).map_err(|e| load_err(path, format!("invalid glTF: {e}")))?;
+    let mut textures = TextureCache {
+        images: &images,
+        cache: HashMap::new(),
+    };
+    let mut scene = Scene {
+        name: path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default(),
+        background: Vec4::new(0.05, 0.05, 0.07, 1.0),
+        ..Scene::default()
+    };
+    for (i, m) in doc.materials().enumerate() {
+        let mat = material(&m, &mut textures).map_err(|e| {
+            load_err(
+                path,
+                format!("material {i} ({}): {e}", m.name().unwrap_or("")),
+            )
+        })?;
+        scene.materials.push(mat);
+    }
+    let default_material = scene.materials.len();
+    scene.materials.push(Material::default());
+    let mut meshes: HashMap<usize, Vec<(Arc<Mesh>, usize)>> = HashMap::new();
+    for m in doc.meshes() {
+        let mut prims = Vec::new();
+        for (pi, p) in m.primitives().enumerate() {
+            let what = || {
+                format!(
+                    "mesh {} ({}) primitive {pi}",
+                    m.index(),
+                    m.name().unwrap_or("")
+                )
+            };
+            if let Some(mesh) =
+                primitive(&p, &buffers).map_err(|e| load_err(path, format!("{}: {e}", what())))?
+            {
+                let mat = p.material().index().unwrap_or(default_material);
+                prims.push((Arc::new(mesh), mat));
+            }
+        }
+        meshes.insert(m.index(), prims);
+    }
+    let roots: Vec<gltf::Node> = match doc.default_scene().or_else(|| doc.scenes().next()) {
+        Some(s) => s.nodes().collect(),
+        None => doc.nodes().collect(),
+    };
+    let mut stack: Vec<(gltf::Node, Mat4, usize)> =
+        roots.into_iter().map(|n| (n, Mat4::IDENTITY, 0)).collect();
+    while let Some((node, parent, depth)) = stack.pop() {
+        if depth > 256 {
+            return Err(load_err(
+                path,
+                format!(
+                    "node {}: hierarchy deeper than 256 levels (a cycle?)",
+                    node.index()
+                ),
+            ));
+        }
+        let local = Mat4::from_cols_array_2d(&node.transform().matrix());
+        let world = parent * local;
+        if let Some(m) = node.mesh() {
+            for (mesh, mat) in meshes.get(&m.index()).into_iter().flatten() {
+                scene.add(mesh.clone(), *mat, world);
+            }
+        }
+        if let Some(c) = node.camera() {
+            scene.cameras.push(Camera {
+                world,
+                projection: match c.projection() {
+                    gltf::camera::Projection::Perspective(p) => Projection::Perspective {
+                        yfov: p.yfov(),
+                        aspect: p.aspect_ratio(),
+                        znear: p.znear(),
+                        zfar: p.zfar(),
+                    },
+                    gltf::camera::Projection::Orthographic(o) => Projection::Orthographic {
+                        xmag: o.xmag(),
+                        ymag: o.ymag(),
+                        znear: o.znear(),
+                        zfar: o.zfar(),
+                    },
+                },
+            });
+        }
+        if let Some(l) = node.light() {
+            use gltf::khr_lights_punctual::Kind;
+            scene.lights.push(Light {
+                kind: match l.kind() {
+                    Kind::Directional => LightKind::Directional,
+                    Kind::Point => LightKind::Point,
+                    Kind::Spot {
+                        inner_cone_angle,
+                        outer_cone_angle,
+                    } => LightKind::Spot {
+                        inner: inner_cone_angle,
+                        outer: outer_cone_angle,
+                    },
+                },
+                color: Vec3::from(l.color()),
+                intensity: l.intensity(),
+                range: l.range(),
+                position: world.transform_point3(Vec3::ZERO),
+                direction: world.transform_vector3(Vec3::NEG_Z).normalize_or_zero(),
+            });
+        }
+        for child in node.children() {
+            stack.push((child, world, depth + 1));
+        }
+    }
+    Ok(scene)
+}
+
+fn primitive(p: &gltf::Primitive, buffers: &[gltf::buffer::Data]) -> Result<Option<Mesh>, String> {
+    use gltf::mesh::Mode;
+    let reader = p.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
+    let Some(positions) = reader.read_positions() else {
+        return Err("no POSITION attribute".into());
+    };
+    let positions: Vec<Vec3> = positions.map(Vec3::from).collect();
+    let n = positions.len();
+    let mut mesh = Mesh {
+        positions,
+        normals: reader
+            .read_normals()
+            .map(|r| r.map(Vec3::from).collect())
+            .unwrap_or_default(),
+        uvs: reader
+            .read_tex_coords(0)
+            .map(|r| r.into_f32().map(Vec2::from).collect())
+            .unwrap_or_default(),
+        uvs1: reader
+            .read_tex_coords(1)
+            .map(|r| r.into_f32().map(Vec2::from).collect())
+            .unwrap_or_default(),
+        tangents: reader
+            .read_tangents()
+            .map(|r| r.map(Vec4::from).collect())
+            .unwrap_or_default(),
+        colors: reader
+            .read_colors(0)
+            .map(|r| r.into_rgba_f32().map(Vec4::from).collect())
+            .unwrap_or_default(),
+        indices: Vec::new(),
+    };
+    let raw: Vec<u32> = match reader.read_indices() {
+        Some(i) => i.into_u32().collect(),
+        None => (0..n as u32).collect(),
+    };
+    if let Some(bad) = raw.iter().find(|&&i| i as usize >= n) {
+        return Err(format!("index {bad} is out of range for {n} vertices"));
+    }
+    mesh.indices = match p.mode() {
+        Mode::Triangles => raw[..raw.len() / 3 * 3].to_vec(),
+        Mode::TriangleStrip => (2..raw.len())
+            .flat_map(|i| {
+                if i % 2 == 0 {
+                    [raw[i - 2], raw[i - 1], raw[i]]
+                } else {
+                    [raw[i - 2], raw[i], raw[i - 1]]
+                }
+            })
+            .collect(),
+        Mode::TriangleFan => (2..raw.len())
+            .flat_map(|i| [raw[0], raw[i - 1], raw[i]])
+            .collect(),
+        // Points and lines are not part of the material model's surfaces.
+        _ => return Ok(None),
+    };
+    for (what, len) in [
+        ("NORMAL", mesh.normals.len()),
+        ("TEXCOORD_0", mesh.uvs.len()),
+        ("TEXCOORD_1", mesh.uvs1.len()),
+        ("TANGENT", mesh.tangents.len()),
+        ("COLOR_0", mesh.colors.len()),
+    ] {
+        if len != 0 && len != n {
+            return Err(format!("{what} has {len} entries for {n} positions"));
+        }
+    }
+    if mesh.normals.is_empty() {
+        mesh.compute_normals();
+    }
+    if mesh.tangents.is_empty() && !mesh.uvs.is_empty() {
+        mesh.compute_tangents();
+    }
+    mesh.validate()?;
+    Ok(Some(mesh))
+}
+
+struct TextureCache<'a> {
+    images: &'a [gltf::image::Data],
+    cache: HashMap<(usize, bool, bool), Arc<Texture>>,
+}
+
+impl TextureCache<'_> {
+    fn get(&mut self, image: usize, srgb: bool, mips: bool) -> Result<Arc<Texture>, String> {
+        if let Some(t) = self.cache.get(&(image, srgb, mips)) {
+            return Ok(t.clone());
+        }
+        let data = self
+            .images
+            .get(image)
+            .ok_or_else(|| format!("image {image} does not exist"))?;
+        use gltf::image::Format as F;
+        let (w, h) = (data.width, data.height);
+        let px = &data.pixels;
+        let rgba: Vec<u8> = match data.format {
+            F::R8G8B8A8 => px.clone(),
+            F::R8G8B8 => px
+                .chunks_exact(3)
+                .flat_map(|c| [c[0], c[1], c[2], 255])
+                .collect(),
+            F::R8G8 => px
+                .chunks_exact(2)
+                .flat_map(|c| [c[0], c[1], 0, 255])
+                .collect(),
+            F::R8 => px.iter().flat_map(|&c| [c, c, c, 255]).collect(),
+            F::R16G16B16A16 => px.chunks_exact(2).map(|c| c[1]).collect(),
+            F::R16G16B16 => px
+                .chunks_exact(6)
+                .flat_map(|c| [c[1], c[3], c[5], 255])
+                .collect(),
+            other => return Err(format!("image {image}: unsupported pixel format {other:?}")),
+        };
+        let format = if srgb {
+            ColorFormat::Rgba8Srgb
+        } else {
+            ColorFormat::Rgba8Unorm
+        };
+        let mut t = Texture::new(w, h, format, rgba).map_err(|e| format!("image {image}: {e}"))?;
+        if mips {
+            t.generate_mipmaps();
+        }
+        let t = Arc::new(t);
+        self.cache.insert((image, srgb, mips), t.clone());
+        Ok(t)
+    }
+}
+
+fn sampler_of(s: &gltf::texture::Sampler) -> Sampler {
+    let wrap = |w: WrappingMode| match w {
+        WrappingMode::ClampToEdge => Wrap::ClampToEdge,
+        WrappingMode::MirroredRepeat => Wrap::MirroredRepeat,
+        WrappingMode::Repeat => Wrap::Repeat,
+    };
+    let (min, mip) = match s.min_filter() {
+        Some(MinFilter::Nearest) => (Filter::Nearest, MipFilter::None),
+        Some(MinFilter::Linear) => (Filter::Linear, MipFilter::None),
+        Some(MinFilter::NearestMipmapNearest) => (Filter::Nearest, MipFilter::Nearest),
+        Some(MinFilter::LinearMipmapNearest) => (Filter::Linear, MipFilter::Nearest),
+        Some(MinFilter::NearestMipmapLinear) => (Filter::Nearest, MipFilter::Linear),
+        // Unspecified: the viewer's choice; trilinear.
+        Some(MinFilter::LinearMipmapLinear) | None => (Filter::Linear, MipFilter::Linear),
+    };
+    Sampler {
+        min_filter: min,
+        mag_filter: match s.mag_filter() {
+            Some(MagFilter::Nearest) => Filter::Nearest,
+            _ => Filter::Linear,
+        },
+        mip_filter: mip,
+        wrap_u: wrap(s.wrap_s()),
+        wrap_v: wrap(s.wrap_t()),
+        ..Sampler::TRILINEAR
+    }
+}
+
+fn texture_ref(
+    tex: gltf::texture::Texture,
+    tex_coord: u32,
+    transform: Option<gltf::texture::TextureTransform>,
+    srgb: bool,
+    cache: &mut TextureCache,
+) -> Result<TextureRef, String> {
+    let sampler = sampler_of(&tex.sampler());
+    let texture = cache.get(
+        tex.source().index(),
+        srgb,
+        sampler.mip_filter != MipFilter::None,
+    )?;
+    let (uv_set, transform) = match transform {
+        Some(t) => (
+            t.tex_coord().unwrap_or(tex_coord),
+            UvTransform {
+                offset: Vec2::from(t.offset()),
+                rotation: t.rotation(),
+                scale: Vec2::from(t.scale()),
+            },
+        ),
+        None => (tex_coord, UvTransform::default()),
+    };
+    Ok(TextureRef {
+        texture,
+        sampler,
+        uv_set,
+        transform,
+    })
+}
+
+fn material(m: &gltf::Material, cache: &mut TextureCache) -> Result<Material, String> {
+    let pbr = m.pbr_metallic_roughness();
+    let info = |i: gltf::texture::Info, srgb: bool, cache: &mut TextureCache| {
+        texture_ref(
+            i.texture(),
+            i.tex_coord(),
+            i.texture_transform(),
+            srgb,
+            cache,
+        )
+    };
+    Ok(Material {
+        name: m.name().unwrap_or("material").to_string(),
+        base_color: Vec4::from(pbr.base_color_factor()),
+        base_color_texture: pbr
+            .base_color_texture()
+            .map(|i| info(i, true, cache))
+            .transpose()?,
+        metallic: pbr.metallic_factor(),
+        roughness: pbr.roughness_factor(),
+        metallic_roughness_texture: pbr
+            .metallic_roughness_texture()
+            .map(|i| info(i, false, cache))
+            .transpose()?,
+        normal_texture: m
+            .normal_texture()
+            .map(|n| {
+                texture_ref(n.texture(), n.tex_coord(), None, false, cache).map(|t| (t, n.scale()))
+            })
+            .transpose()?,
+        occlusion_texture: m
+            .occlusion_texture()
+            .map(|o| {
+                texture_ref(o.texture(), o.tex_coord(), None, false, cache)
+                    .map(|t| (t, o.strength()))
+            })
+            .transpose()?,
+        emissive: Vec3::from(m.emissive_factor()),
+        emissive_texture: m
+            .emissive_texture()
+            .map(|i| info(i, true, cache))
+            .transpose()?,
+        alpha_mode: match m.alpha_mode() {
+            gltf::material::AlphaMode::Opaque => AlphaMode::Opaque,
+            gltf::material::AlphaMode::Mask => AlphaMode::Mask(m.alpha_cutoff().unwrap_or(0.5)),
+            gltf::material::AlphaMode::Blend => AlphaMode::Blend,
+        },
+        double_sided: m.double_sided(),
+        unlit: m.unlit(),
+    })
+}

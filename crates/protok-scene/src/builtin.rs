@@ -123,6 +123,13 @@ pub fn scene(name: &str) -> Result<Scene, Error> {
                 );
             }
             s.lights.push(sun());
+            s.cameras.push(Camera::look_at(
+                Vec3::new(2.5, 3.2, 6.5),
+                Vec3::new(0.0, -0.3, -0.6),
+                0.8,
+                0.1,
+                50.0,
+            ));
         }
         "teapot" => {
             floor(&mut s, 10.0, 0.0);
@@ -207,7 +214,16 @@ pub fn scene(name: &str) -> Result<Scene, Error> {
             let n = 128;
             let heights = textures::height_map(n, 7);
             let mesh = procedural::terrain(&heights, n, n, 10.0, 2.0);
-            let mut tex = tex_ref(textures::noise_texture(256, 5, 3));
+            let grey: Vec<u8> = textures::value_noise(256, 5, 3)
+                .into_iter()
+                .flat_map(|v| {
+                    let b = (100.0 + 155.0 * v.clamp(0.0, 1.0)) as u8;
+                    [b, b, b, 255]
+                })
+                .collect();
+            let mut noise = Texture::new(256, 256, ColorFormat::Rgba8Srgb, grey).map_err(Error::Pipeline)?;
+            noise.generate_mipmaps();
+            let mut tex = tex_ref(noise);
             tex.transform.scale = protok::glam::Vec2::splat(4.0);
             let m = s.add_material(Material {
                 name: "ground".into(),

@@ -53,6 +53,33 @@ enum Command {
     },
     /// List the built-in scenes.
     Scenes,
+    /// Render every built-in scene and the debug views into DIR, with an index.html.
+    Gallery {
+        /// Output directory.
+        #[arg(long, default_value = "gallery")]
+        out: PathBuf,
+        /// Picture size.
+        #[arg(long, default_value = "640x360", value_name = "WxH")]
+        size: String,
+        /// Worker threads (0 = all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+    },
+    /// Every pass of one frame as pictures (final, depth, normals, albedo, overdraw, mip
+    /// level, quad utilisation, wireframe) plus summary.json with the pipeline counters.
+    Inspect {
+        /// A built-in scene or a .gltf, .glb or .obj file. Default: shapes.
+        scene: Option<String>,
+        /// Output directory.
+        #[arg(long, default_value = "inspect")]
+        out: PathBuf,
+        /// Picture size.
+        #[arg(long, default_value = "640x360", value_name = "WxH")]
+        size: String,
+        /// Worker threads (0 = all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+    },
     /// Run the benchmark workloads (fill, tris, phong_tex, shadow, blend) and report times.
     Bench {
         /// Run only this workload (repeatable).
@@ -138,6 +165,34 @@ fn run(cli: Cli) -> Result<(), String> {
                     .map(|f| format!(", first {}", f.display()))
                     .unwrap_or_default()
             );
+            Ok(())
+        }
+        Command::Gallery { out, size, threads } => {
+            let size = render_cmd::parse_size(&size)?;
+            let t = std::time::Instant::now();
+            let n = protok_cli::gallery::gallery(
+                &out,
+                size,
+                threads,
+                std::io::IsTerminal::is_terminal(&std::io::stderr()),
+            )?;
+            eprintln!(
+                "protok: {n} pictures in {:.1} s; open {}",
+                t.elapsed().as_secs_f64(),
+                out.join("index.html").display()
+            );
+            Ok(())
+        }
+        Command::Inspect {
+            scene,
+            out,
+            size,
+            threads,
+        } => {
+            let size = render_cmd::parse_size(&size)?;
+            let scene = scene.unwrap_or_else(|| protok_scene::builtin::DEFAULT_SCENE.to_string());
+            protok_cli::gallery::inspect(&scene, size, &out, threads)?;
+            eprintln!("protok: passes of '{scene}' in {}", out.display());
             Ok(())
         }
         Command::Scenes => {

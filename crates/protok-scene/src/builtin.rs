@@ -221,7 +221,8 @@ pub fn scene(name: &str) -> Result<Scene, Error> {
                     [b, b, b, 255]
                 })
                 .collect();
-            let mut noise = Texture::new(256, 256, ColorFormat::Rgba8Srgb, grey).map_err(Error::Pipeline)?;
+            let mut noise =
+                Texture::new(256, 256, ColorFormat::Rgba8Srgb, grey).map_err(Error::Pipeline)?;
             noise.generate_mipmaps();
             let mut tex = tex_ref(noise);
             tex.transform.scale = protok::glam::Vec2::splat(4.0);

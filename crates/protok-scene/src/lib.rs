@@ -20,6 +20,7 @@
 #![warn(missing_docs)]
 
 pub mod builtin;
+pub mod debug;
 pub mod error;
 pub mod gltf;
 pub mod mesh;

@@ -106,68 +106,102 @@ pub(crate) fn rasterize<FS: FragmentShader>(
         return;
     }
     let e = &prim.edges;
-    let step_x: [i64; 3] = std::array::from_fn(|i| e[i].a * SUBPIXEL);
-    let step_y: [i64; 3] = std::array::from_fn(|i| e[i].b * SUBPIXEL);
+    // Small primitives (most of a dense mesh) skip the block classification.
+    if x1 - x0 <= BLOCK && y1 - y0 <= BLOCK {
+        quads(
+            fs,
+            be,
+            prim,
+            tile,
+            [x0, y0, x1, y1],
+            [x0, y0, x1, y1],
+            false,
+            stats,
+        );
+        return;
+    }
     let mut by = y0 & !(BLOCK - 1);
     while by < y1 {
         let mut bx = x0 & !(BLOCK - 1);
         while bx < x1 {
             if !block_outside(e, bx, by, BLOCK) {
                 let full = block_inside(e, bx, by, BLOCK);
-                let qy_start = by.max(y0) & !1;
-                let qy_end = (by + BLOCK).min(y1);
-                let qx_start = bx.max(x0) & !1;
-                let qx_end = (bx + BLOCK).min(x1);
-                let mut qy = qy_start;
-                while qy < qy_end {
-                    let row: [i64; 3] = std::array::from_fn(|i| e[i].at_pixel(qx_start, qy));
-                    let mut ev = row;
-                    let mut qx = qx_start;
-                    while qx < qx_end {
-                        // Edge values at the four lanes.
-                        let lane_e = |i: usize| -> [i64; 4] {
-                            [
-                                ev[i],
-                                ev[i] + step_x[i],
-                                ev[i] + step_y[i],
-                                ev[i] + step_x[i] + step_y[i],
-                            ]
-                        };
-                        let e0 = lane_e(0);
-                        let e1 = lane_e(1);
-                        let e2 = lane_e(2);
-                        let mut mask = 0u8;
-                        let inner = qx >= x0 && qx + 1 < x1 && qy >= y0 && qy + 1 < y1;
-                        if full && inner {
-                            mask = 0xF;
-                        } else {
-                            for l in 0..4 {
-                                let px = qx + (l as i32 & 1);
-                                let py = qy + (l as i32 >> 1);
-                                let in_rect = px >= x0 && px < x1 && py >= y0 && py < y1;
-                                let covered = full
-                                    || (e0[l] >= e[0].min
-                                        && e1[l] >= e[1].min
-                                        && e2[l] >= e[2].min);
-                                if in_rect && covered {
-                                    mask |= 1 << l;
-                                }
-                            }
-                        }
-                        if mask != 0 {
-                            shade_quad(fs, be, prim, tile, qx, qy, mask, &e0, &e2, stats);
-                        }
-                        for i in 0..3 {
-                            ev[i] += 2 * step_x[i];
-                        }
-                        qx += 2;
-                    }
-                    qy += 2;
-                }
+                let area = [
+                    bx.max(x0),
+                    by.max(y0),
+                    (bx + BLOCK).min(x1),
+                    (by + BLOCK).min(y1),
+                ];
+                quads(fs, be, prim, tile, area, [x0, y0, x1, y1], full, stats);
             }
             bx += BLOCK;
         }
         by += BLOCK;
+    }
+}
+
+/// Coverage of the 2x2 quads over `area` (pixels `[x0, y0, x1, y1)`), restricted to `rect`;
+/// `full` when the area is known to be inside all three edges.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn quads<FS: FragmentShader>(
+    fs: &FS,
+    be: &BackEnd,
+    prim: &RasterPrim<FS::Varyings>,
+    tile: &mut TileTargets,
+    area: [i32; 4],
+    rect: [i32; 4],
+    full: bool,
+    stats: &mut RasterStats,
+) {
+    let e = &prim.edges;
+    let [x0, y0, x1, y1] = rect;
+    let step_x: [i64; 3] = std::array::from_fn(|i| e[i].a * SUBPIXEL);
+    let step_y: [i64; 3] = std::array::from_fn(|i| e[i].b * SUBPIXEL);
+    let qx_start = area[0] & !1;
+    let mut qy = area[1] & !1;
+    while qy < area[3] {
+        let mut ev: [i64; 3] = std::array::from_fn(|i| e[i].at_pixel(qx_start, qy));
+        let mut qx = qx_start;
+        while qx < area[2] {
+            // Edge values at the four lanes.
+            let lane_e = |i: usize| -> [i64; 4] {
+                [
+                    ev[i],
+                    ev[i] + step_x[i],
+                    ev[i] + step_y[i],
+                    ev[i] + step_x[i] + step_y[i],
+                ]
+            };
+            let e0 = lane_e(0);
+            let e2 = lane_e(2);
+            let inner = qx >= x0 && qx + 1 < x1 && qy >= y0 && qy + 1 < y1;
+            let mask = if full && inner {
+                0xF
+            } else {
+                let e1 = lane_e(1);
+                let mut mask = 0u8;
+                for l in 0..4 {
+                    let px = qx + (l as i32 & 1);
+                    let py = qy + (l as i32 >> 1);
+                    let in_rect = px >= x0 && px < x1 && py >= y0 && py < y1;
+                    let covered =
+                        full || (e0[l] >= e[0].min && e1[l] >= e[1].min && e2[l] >= e[2].min);
+                    if in_rect && covered {
+                        mask |= 1 << l;
+                    }
+                }
+                mask
+            };
+            if mask != 0 {
+                shade_quad(fs, be, prim, tile, qx, qy, mask, &e0, &e2, stats);
+            }
+            for i in 0..3 {
+                ev[i] += 2 * step_x[i];
+            }
+            qx += 2;
+        }
+        qy += 2;
     }
 }
 
@@ -191,12 +225,25 @@ fn shade_quad<FS: FragmentShader>(
     let [za, zb, zc] = prim.z;
     let mut lin = [(0.0f32, 0.0f32); 4];
     let mut depth = [0.0f32; 4];
+    // Screen-space barycentrics from the exact edge functions at lane 0, stepped to the
+    // other lanes by the per-pixel increments of the same functions.
+    let lb0 = e_ca[0] as f32 * prim.inv_area;
+    let lc0 = e_ab[0] as f32 * prim.inv_area;
+    let [bx, by] = prim.lb_step;
+    let [cx, cy] = prim.lc_step;
+    let steps = [(0.0, 0.0), (bx, cx), (by, cy), (bx + by, cx + cy)];
     for l in 0..4 {
-        // Screen-space barycentrics from the exact edge functions.
-        let lb = e_ca[l] as f32 * prim.inv_area;
-        let lc = e_ab[l] as f32 * prim.inv_area;
+        let (lb, lc) = (lb0 + steps[l].0, lc0 + steps[l].1);
         lin[l] = (lb, lc);
         depth[l] = (za + lb * (zb - za) + lc * (zc - za)).clamp(be.zmin, be.zmax);
+    }
+    let _ = e_ca;
+    // Depth keys, quantized once for the test and the write.
+    let mut keys = [0u32; 4];
+    if let Some(dc) = &be.depth {
+        for l in 0..4 {
+            keys[l] = dc.format.quantize(depth[l]);
+        }
     }
 
     let base = ((qy - tile.y0) as usize) * TILE_SIZE as usize + (qx - tile.x0) as usize;
@@ -205,8 +252,8 @@ fn shade_quad<FS: FragmentShader>(
     // Early tests, before any interpolation: decide which lanes are shaded.
     let mut live = coverage;
     if be.early && (be.depth.is_some() || be.stencil.is_some()) {
-        for (l, &z) in depth.iter().enumerate() {
-            if live & (1 << l) != 0 && !test_lane(be, prim.front, tile, lane_index(l), z, stats) {
+        for (l, &key) in keys.iter().enumerate() {
+            if live & (1 << l) != 0 && !test_lane(be, prim.front, tile, lane_index(l), key, stats) {
                 live &= !(1 << l);
             }
         }
@@ -259,19 +306,20 @@ fn shade_quad<FS: FragmentShader>(
             continue;
         };
         let idx = lane_index(l);
-        let z = match out.depth() {
+        let key = match out.depth() {
             Some(d) if FS::WRITES_DEPTH => {
-                if d.is_nan() {
+                let z = if d.is_nan() {
                     be.zmin
                 } else {
                     d.clamp(be.zmin, be.zmax)
-                }
+                };
+                be.depth.as_ref().map_or(0, |dc| dc.format.quantize(z))
             }
-            _ => quad.depth[l],
+            _ => keys[l],
         };
         if !be.early
             && (be.depth.is_some() || be.stencil.is_some())
-            && !test_lane(be, prim.front, tile, idx, z, stats)
+            && !test_lane(be, prim.front, tile, idx, key, stats)
         {
             continue;
         }
@@ -282,7 +330,7 @@ fn shade_quad<FS: FragmentShader>(
         }
         if let (Some(dc), Some(d)) = (&be.depth, tile.depth.as_deref_mut()) {
             if dc.write {
-                d[idx] = dc.format.quantize(z);
+                d[idx] = key;
             }
         }
         stats.fragments_written += 1;
@@ -316,7 +364,7 @@ fn shade_quad<FS: FragmentShader>(
     }
 }
 
-/// Stencil and depth tests of one lane. Failing ops (stencil fail, depth fail) are applied
+/// Stencil and depth tests of one lane (`key` is the quantized depth). Failing ops (stencil fail, depth fail) are applied
 /// here; the pass op and depth write are applied by the caller once the fragment survives.
 #[inline(always)]
 fn test_lane(
@@ -324,7 +372,7 @@ fn test_lane(
     front: bool,
     tile: &mut TileTargets,
     idx: usize,
-    z: f32,
+    key: u32,
     stats: &mut RasterStats,
 ) -> bool {
     if let (Some(st), Some(s)) = (&be.stencil, tile.stencil.as_deref_mut()) {
@@ -336,7 +384,7 @@ fn test_lane(
             return false;
         }
         if let (Some(dc), Some(d)) = (&be.depth, tile.depth.as_deref()) {
-            if !depth_test(dc.compare, dc.format.quantize(z), d[idx]) {
+            if !depth_test(dc.compare, key, d[idx]) {
                 s[idx] = stencil_write(st, face.depth_fail_op, stored);
                 stats.depth_failed += 1;
                 return false;
@@ -345,7 +393,7 @@ fn test_lane(
         return true;
     }
     if let (Some(dc), Some(d)) = (&be.depth, tile.depth.as_deref()) {
-        if !depth_test(dc.compare, dc.format.quantize(z), d[idx]) {
+        if !depth_test(dc.compare, key, d[idx]) {
             stats.depth_failed += 1;
             return false;
         }

@@ -103,6 +103,10 @@ pub struct RasterPrim<V> {
     pub inv_area: f32,
     /// Window depth at a, b, c (bias included).
     pub z: [f32; 3],
+    /// Change of the screen-space weight of b per pixel step in x and y.
+    pub lb_step: [f32; 2],
+    /// Change of the screen-space weight of c per pixel step in x and y.
+    pub lc_step: [f32; 2],
     /// 1/w at a, b, c.
     pub inv_w: [f32; 3],
     /// Varyings at a (the provoking vertex), b, c.
@@ -254,12 +258,10 @@ impl SetupState {
         prim_id: u32,
         out: &mut Vec<RasterPrim<V>>,
     ) {
-        let snap = |w: &WindowVertex<V>| {
-            (
-                (w.x * SUBPIXEL as f32).round() as i64,
-                (w.y * SUBPIXEL as f32).round() as i64,
-            )
-        };
+        // Round to the nearest sub-pixel, halves away from zero (no libm call).
+        let round = |v: f32| (v + 0.5f32.copysign(v)) as i64;
+        let snap =
+            |w: &WindowVertex<V>| (round(w.x * SUBPIXEL as f32), round(w.y * SUBPIXEL as f32));
         let (pa, mut pb, mut pc) = (snap(v[0]), snap(v[1]), snap(v[2]));
         let mut area2 = (pb.0 - pa.0) * (pc.1 - pa.1) - (pb.1 - pa.1) * (pc.0 - pa.0);
         if area2 == 0 {
@@ -294,14 +296,24 @@ impl SetupState {
                 }
             }
         }
+        let edges = [
+            Edge::new(pa, pb, self.fill_rule),
+            Edge::new(pb, pc, self.fill_rule),
+            Edge::new(pc, pa, self.fill_rule),
+        ];
+        let inv = 1.0 / area2 as f64;
+        let step = |e: &Edge| {
+            [
+                (e.a as f64 * SUBPIXEL as f64 * inv) as f32,
+                (e.b as f64 * SUBPIXEL as f64 * inv) as f32,
+            ]
+        };
         out.push(RasterPrim {
-            edges: [
-                Edge::new(pa, pb, self.fill_rule),
-                Edge::new(pb, pc, self.fill_rule),
-                Edge::new(pc, pa, self.fill_rule),
-            ],
+            lb_step: step(&edges[2]),
+            lc_step: step(&edges[0]),
+            edges,
             bbox,
-            inv_area: (1.0 / area2 as f64) as f32,
+            inv_area: inv as f32,
             z,
             inv_w: [a.inv_w, b.inv_w, c.inv_w],
             var: [a.var, b.var, c.var],

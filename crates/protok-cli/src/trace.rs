@@ -11,8 +11,8 @@ use protok::glam::{DMat4, DVec4, Vec2, Vec4};
 use protok::{
     BlendComponent, BlendFactor, BlendOp, BlendState, ClipDepth, ColorFormat, ColorTarget,
     CompareFunction, CullMode, DepthFormat, DepthStencilState, DepthStencilTarget, Device, Draw,
-    FillRule, Filter, FrontFace, Indices, MipFilter, Pipeline, RenderTargets, Sampler, Texture,
-    Wrap,
+    FillRule, Filter, FrontFace, Indices, LodLog2, MipFilter, Pipeline, RenderTargets, Sampler,
+    Texture, Wrap,
 };
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -534,7 +534,11 @@ fn parse_texture(t: &Value, sampler: Option<&Value>, dir: &Path) -> R<(Texture, 
     }
     .map_err(|e| TraceError(format!("'texture': {e}")))?;
 
-    let mut s = Sampler::default();
+    // The references are llvmpipe's: opt in to its piecewise-linear log2 in λ.
+    let mut s = Sampler {
+        lod_log2: LodLog2::PiecewiseLinear,
+        ..Sampler::default()
+    };
     if let Some(sv) = sampler {
         if !sv.is_object() {
             return fail(format!("'sampler': expected an object, found {sv}"));

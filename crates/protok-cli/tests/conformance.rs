@@ -54,13 +54,11 @@ fn perspective_quad_matches_llvmpipe() {
 }
 
 #[test]
-#[ignore = "textures issue: LOD selection along mip boundaries differs from llvmpipe (98.5% within 2/255, 99% needed)"]
 fn mip_grazing_matches_llvmpipe() {
     assert_conforms("mip_grazing");
 }
 
 #[test]
-#[ignore = "textures issue: NEAREST ties where texel edges fall exactly on pixel centres resolve the other way from llvmpipe"]
 fn wrap_modes_matches_llvmpipe() {
     assert_conforms("wrap_modes");
 }

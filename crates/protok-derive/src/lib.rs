@@ -90,6 +90,11 @@ fn expand(input: &DeriveInput) -> syn::Result<proc_macro2::TokenStream> {
     let sub = members
         .iter()
         .map(|m| quote! { #m: ::protok::Lanes::sub(&self.#m, &other.#m) });
+    let plane = members.iter().zip(&modes).map(|(m, mode)| match mode {
+        Mode::Flat => quote! { #m: a0.#m },
+        _ => quote! { #m: ::protok::Lanes::plane(&a0.#m, &dx.#m, &dy.#m, x, y) },
+    });
+    let unused_plane = quote! { let _ = (a0, dx, dy, x, y); };
     let count = types
         .iter()
         .map(|t| quote! { <#t as ::protok::Lanes>::COUNT });
@@ -173,6 +178,12 @@ fn expand(input: &DeriveInput) -> syn::Result<proc_macro2::TokenStream> {
             fn difference(&self, other: &Self) -> Self {
                 #unused_sub
                 Self { #( #sub ),* }
+            }
+            #[inline(always)]
+            fn plane(a0: &Self, dx: &Self, dy: &Self, x: f32, y: f32) -> Self {
+                #unused_plane
+                #[allow(clippy::needless_update)]
+                Self { #( #plane ),* }
             }
             fn write_lanes(&self, out: &mut [f32]) {
                 let mut at = 0usize;

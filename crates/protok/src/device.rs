@@ -228,7 +228,8 @@ impl Device {
         let raster = &pipeline.raster;
         let planes = ClipPlanes::new(raster, &vp);
         let depth_format = targets.depth.as_ref().map(|d| d.format);
-        let setup = SetupState::new(&vp, rect, raster, depth_format);
+        let setup =
+            SetupState::new(&vp, rect, raster, depth_format).with_framebuffer_height(grid.height);
         let be = back_end::<FS>(targets, pipeline, &vp);
         let group = (VERTEX_BUDGET / span).max(1) as u32;
         let mut shaded: Vec<ClipVertex<VS::Varyings>> = Vec::new();
@@ -499,6 +500,7 @@ fn back_end<FS: FragmentShader>(targets: &RenderTargets, p: &Pipeline, vp: &View
         zmax: vp.min_depth.max(vp.max_depth),
         early: !FS::WRITES_DEPTH && (!FS::MAY_DISCARD || side_effect_free),
         lower_left: p.raster.fill_rule == crate::FillRule::BottomLeft,
+        fb_height: targets.grid().map(|g| g.height as i32).unwrap_or(0),
     }
 }
 

@@ -92,7 +92,7 @@ pub use raster::RasterStats;
 pub use resources::format::{ColorFormat, DepthFormat};
 pub use resources::load::ColorSpace;
 pub use resources::sampler::{
-    cube_direction, cube_face, cube_face_uv, Filter, LodRule, MipFilter, Sampler, Wrap,
+    cube_direction, cube_face, cube_face_uv, Filter, LodLog2, LodRule, MipFilter, Sampler, Wrap,
 };
 pub use resources::target::{ColorTarget, DepthStencilTarget, TILE_SIZE};
 pub use resources::texture::{MipLevel, TexelSource, Texture, TextureKind};

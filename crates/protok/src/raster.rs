@@ -48,6 +48,8 @@ pub(crate) struct BackEnd {
     pub early: bool,
     /// The framebuffer origin is the lower-left corner (`FillRule::BottomLeft`).
     pub lower_left: bool,
+    /// Framebuffer height in pixels (window y = height - 1 - row with `lower_left`).
+    pub fb_height: i32,
 }
 
 /// The slices of every bound target that belong to one tile.
@@ -241,8 +243,8 @@ fn shade_quad<FS: FragmentShader>(
     // Depth keys, quantized once for the test and the write.
     let mut keys = [0u32; 4];
     if let Some(dc) = &be.depth {
-        for l in 0..4 {
-            keys[l] = dc.format.quantize(depth[l]);
+        for (k, &z) in keys.iter_mut().zip(&depth) {
+            *k = dc.format.quantize(z);
         }
     }
 
@@ -262,8 +264,6 @@ fn shade_quad<FS: FragmentShader>(
         }
     }
 
-    let [iwa, iwb, iwc] = prim.inv_w;
-    let [va, vb, vc] = &prim.var;
     let mut quad = Quad {
         varyings: [FS::Varyings::default(); 4],
         depth,
@@ -277,25 +277,45 @@ fn shade_quad<FS: FragmentShader>(
         front_facing: prim.front,
         primitive_id: prim.prim_id,
     };
-    for (l, &(lb, lc)) in lin.iter().enumerate() {
-        // Perspective correction: interpolate 1/w linearly, then divide.
-        let iw = (1.0 - lb - lc) * iwa + lb * iwb + lc * iwc;
-        quad.inv_w[l] = iw;
-        if FS::Varyings::LANES > 0 {
-            let r = 1.0 / iw;
-            quad.varyings[l] = FS::Varyings::interpolate(
-                va,
-                vb,
-                vc,
-                &Weights {
-                    perspective: (lb * iwb * r, lc * iwc * r),
-                    linear: (lb, lc),
-                },
-            );
+    let [iwa, iwb, iwc] = prim.inv_w;
+    if prim.planar {
+        let [a0, dadx, dady] = &prim.var;
+        // Equal 1/w at the vertices: the plane equations at the pixel, in window
+        // coordinates of its corner (the centre offset is in a0), y up with a lower-left
+        // origin.
+        for l in 0..4 {
+            quad.inv_w[l] = iwa;
+            let px = (qx + (l as i32 & 1)) as f32;
+            let row = qy + (l as i32 >> 1);
+            let py = if be.lower_left {
+                be.fb_height - 1 - row
+            } else {
+                row
+            } as f32;
+            quad.varyings[l] = FS::Varyings::plane(a0, dadx, dady, px, py);
+        }
+    } else {
+        let [va, vb, vc] = &prim.var;
+        for (l, &(lb, lc)) in lin.iter().enumerate() {
+            // Perspective correction: interpolate 1/w linearly, then divide.
+            let iw = (1.0 - lb - lc) * iwa + lb * iwb + lc * iwc;
+            quad.inv_w[l] = iw;
+            if FS::Varyings::LANES > 0 {
+                let r = 1.0 / iw;
+                quad.varyings[l] = FS::Varyings::interpolate(
+                    va,
+                    vb,
+                    vc,
+                    &Weights {
+                        perspective: (lb * iwb * r, lc * iwc * r),
+                        linear: (lb, lc),
+                    },
+                );
+            }
         }
     }
 
-    for l in 0..4 {
+    for (l, &lane_key) in keys.iter().enumerate() {
         if live & (1 << l) == 0 {
             continue;
         }
@@ -315,7 +335,7 @@ fn shade_quad<FS: FragmentShader>(
                 };
                 be.depth.as_ref().map_or(0, |dc| dc.format.quantize(z))
             }
-            _ => keys[l],
+            _ => lane_key,
         };
         if !be.early
             && (be.depth.is_some() || be.stencil.is_some())

@@ -12,7 +12,7 @@ use crate::pipeline::{
 };
 use crate::resources::format::DepthFormat;
 use crate::resources::target::{TileGrid, TILE_SHIFT, TILE_SIZE};
-use crate::varyings::Varyings;
+use crate::varyings::{Varyings, Weights};
 
 /// Sub-pixel bits of the rasterizer's fixed-point grid.
 pub const SUBPIXEL_BITS: u32 = 8;
@@ -109,8 +109,13 @@ pub struct RasterPrim<V> {
     pub lc_step: [f32; 2],
     /// 1/w at a, b, c.
     pub inv_w: [f32; 3],
-    /// Varyings at a (the provoking vertex), b, c.
+    /// Varyings at a (the provoking vertex), b, c; or, with `planar`, their plane
+    /// coefficients (value at the window origin, d/dx, d/dy): see [`plane_coefficients`].
     pub var: [V; 3],
+    /// The vertices have equal 1/w (perspective correction is the identity) and `var`
+    /// holds plane coefficients; otherwise interpolation is perspective-correct
+    /// barycentric.
+    pub planar: bool,
     /// Front-facing (always true for lines and points).
     pub front: bool,
     /// Triangle (false: a line or point expanded to triangles; it uses front stencil state).
@@ -139,6 +144,9 @@ pub struct SetupState {
     line_width: f32,
     point_size: f32,
     fill_rule: FillRule,
+    /// Framebuffer height with the lower-left origin (`FillRule::BottomLeft`): plane
+    /// equations then use window y pointing up (y = height - row).
+    fb_height: Option<f32>,
 }
 
 impl SetupState {
@@ -168,7 +176,16 @@ impl SetupState {
             line_width: clamp_size(raster.line_width),
             point_size: clamp_size(raster.point_size),
             fill_rule: raster.fill_rule,
+            fb_height: None,
         }
+    }
+
+    /// Sets the framebuffer height, used with a lower-left origin.
+    pub fn with_framebuffer_height(mut self, height: u32) -> Self {
+        if self.fill_rule == FillRule::BottomLeft {
+            self.fb_height = Some(height as f32);
+        }
+        self
     }
 
     /// Perspective divide and viewport transform (y grows down the image).
@@ -267,6 +284,21 @@ impl SetupState {
         if area2 == 0 {
             return;
         }
+        // Plane equations, from the vertices in the order llvmpipe's setup uses: its
+        // triangle is counter-clockwise in its own orientation test, got by swapping the
+        // first two vertices (the sign of that test is area2's with a lower-left origin,
+        // its opposite otherwise).
+        let swap01 = if self.fb_height.is_some() {
+            area2 < 0
+        } else {
+            area2 > 0
+        };
+        let affine = V::LANES > 0 && v[0].inv_w == v[1].inv_w && v[0].inv_w == v[2].inv_w;
+        let plane = match (affine, swap01) {
+            (false, _) => None,
+            (true, true) => Some(plane_coefficients([v[1], v[0], v[2]], v[0], self.fb_height)),
+            (true, false) => Some(plane_coefficients([v[0], v[1], v[2]], v[0], self.fb_height)),
+        };
         let (a, mut b, mut c) = (v[0], v[1], v[2]);
         if area2 < 0 {
             std::mem::swap(&mut pb, &mut pc);
@@ -316,7 +348,8 @@ impl SetupState {
             inv_area: inv as f32,
             z,
             inv_w: [a.inv_w, b.inv_w, c.inv_w],
-            var: [a.var, b.var, c.var],
+            var: plane.unwrap_or([a.var, b.var, c.var]),
+            planar: plane.is_some(),
             front,
             is_triangle,
             prim_id,
@@ -415,6 +448,55 @@ impl SetupState {
         self.triangle([&tl, &tr, &bl], front, false, prim_id, out);
         self.triangle([&bl, &tr, &br], front, false, prim_id, out);
     }
+}
+
+/// Plane coefficients `(a0, dadx, dady)` of every varying, with the value `a0` at the
+/// window origin and pixel centres at integer + 0.5: the value at pixel (x, y) is
+/// `fma(dady, y, fma(dadx, x, a0))`. Computed in f32 from the float window positions with
+/// vertex p[0] as the reference, in the operation order of llvmpipe's triangle setup
+/// (lp_state_setup.c: init_args, calc_coef4), so that sample points that fall on texel
+/// boundaries resolve the same way. Only for primitives with equal 1/w at their vertices
+/// (llvmpipe's planes of value/w times w then reduce to these); flat fields keep the
+/// provoking vertex's value.
+fn plane_coefficients<V: Varyings>(
+    p: [&WindowVertex<V>; 3],
+    provoking: &WindowVertex<V>,
+    fb_height: Option<f32>,
+) -> [V; 3] {
+    let y = |w: &WindowVertex<V>| match fb_height {
+        Some(h) => h - w.y,
+        None => w.y,
+    };
+    let (x0, y0) = (p[0].x, y(p[0]));
+    let (x1, y1) = (p[1].x, y(p[1]));
+    let (x2, y2) = (p[2].x, y(p[2]));
+    let x0c = x0 - 0.5;
+    let y0c = y0 - 0.5;
+    let (dx01, dy01) = (x0 - x1, y0 - y1);
+    let (dx20, dy20) = (x2 - x0, y2 - y0);
+    let e = dx01 * dy20;
+    let f = dy01 * dx20;
+    let mut ooa = 1.0 / (e - f);
+    if !ooa.is_finite() {
+        ooa = 0.0;
+    }
+    let (dx20o, dy20o) = (dx20 * ooa, dy20 * ooa);
+    let (dx01o, dy01o) = (dx01 * ooa, dy01 * ooa);
+    // On whole varyings structs: interpolate from zero is `b*wb + c*wc`, evaluated in the
+    // same order as llvmpipe's f32 expressions (x - y as x + (-y), exact).
+    let zero = V::default();
+    let w = |wb: f32, wc: f32| Weights {
+        perspective: (wb, wc),
+        linear: (wb, wc),
+    };
+    let (a0, a1, a2) = (&p[0].var, &p[1].var, &p[2].var);
+    let da01 = a0.difference(a1);
+    let da20 = a2.difference(a0);
+    let dadx = V::interpolate(&zero, &da01, &da20, &w(dy20o, -dy01o));
+    let dady = V::interpolate(&zero, &da20, &da01, &w(dx01o, -dx20o));
+    let mut at0 = a0.difference(&V::interpolate(&zero, &dadx, &dady, &w(x0c, y0c)));
+    at0.copy_flat(&provoking.var);
+    [at0, dadx, dady]
 }
 
 /// Adds `(tile, prim)` entries for every tile a primitive may cover. Tiles that lie wholly

@@ -8,6 +8,14 @@
 //! slice of `f32` lanes, the form a dynamically typed program (or stream output) uses.
 use glam::{Vec2, Vec3, Vec4};
 
+/// `a*b + c` rounded once (the product is exact in f64; the f64 sum is then rounded to
+/// f32, which differs from a true fused multiply-add only in rare double-rounding cases).
+/// Written this way because `f32::mul_add` is a libm call without the `fma` target feature.
+#[inline(always)]
+fn fma(a: f32, b: f32, c: f32) -> f32 {
+    (a as f64 * b as f64 + c as f64) as f32
+}
+
 /// Interpolation qualifier of a varying, as in GLSL (`smooth`, `noperspective`, `flat`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Interpolation {
@@ -41,6 +49,8 @@ pub trait Lanes: Copy {
     fn lerp(a: &Self, b: &Self, t: f32) -> Self;
     /// `self - other` (derivatives).
     fn sub(&self, other: &Self) -> Self;
+    /// The plane `a0 + dx*x + dy*y` at (x, y), evaluated as `fma(dy, y, fma(dx, x, a0))`.
+    fn plane(a0: &Self, dx: &Self, dy: &Self, x: f32, y: f32) -> Self;
     /// Writes the lanes into `out` (`out.len() == COUNT`).
     fn write_lanes(&self, out: &mut [f32]);
     /// Reads the lanes back (`lanes.len() == COUNT`).
@@ -52,6 +62,10 @@ impl Lanes for f32 {
     #[inline(always)]
     fn interpolate(a: &Self, b: &Self, c: &Self, (wb, wc): (f32, f32)) -> Self {
         a + wb * (b - a) + wc * (c - a)
+    }
+    #[inline(always)]
+    fn plane(a0: &Self, dx: &Self, dy: &Self, x: f32, y: f32) -> Self {
+        fma(*dy, y, fma(*dx, x, *a0))
     }
     #[inline(always)]
     fn lerp(a: &Self, b: &Self, t: f32) -> Self {
@@ -70,12 +84,18 @@ impl Lanes for f32 {
 }
 
 macro_rules! vec_lanes {
-    ($t:ty, $n:expr) => {
+    ($t:ty, $n:expr, $d:ident, $f:ident) => {
         impl Lanes for $t {
             const COUNT: usize = $n;
             #[inline(always)]
             fn interpolate(a: &Self, b: &Self, c: &Self, (wb, wc): (f32, f32)) -> Self {
                 *a + (*b - *a) * wb + (*c - *a) * wc
+            }
+            #[inline(always)]
+            fn plane(a0: &Self, dx: &Self, dy: &Self, x: f32, y: f32) -> Self {
+                // fma(dy, y, fma(dx, x, a0)) lane-wise, in f64 vectors (see `fma`).
+                let t = (dx.$d() * x as f64 + a0.$d()).$f();
+                (dy.$d() * y as f64 + t.$d()).$f()
             }
             #[inline(always)]
             fn lerp(a: &Self, b: &Self, t: f32) -> Self {
@@ -94,15 +114,19 @@ macro_rules! vec_lanes {
         }
     };
 }
-vec_lanes!(Vec2, 2);
-vec_lanes!(Vec3, 3);
-vec_lanes!(Vec4, 4);
+vec_lanes!(Vec2, 2, as_dvec2, as_vec2);
+vec_lanes!(Vec3, 3, as_dvec3, as_vec3);
+vec_lanes!(Vec4, 4, as_dvec4, as_vec4);
 
 impl<const N: usize> Lanes for [f32; N] {
     const COUNT: usize = N;
     #[inline(always)]
     fn interpolate(a: &Self, b: &Self, c: &Self, w: (f32, f32)) -> Self {
         std::array::from_fn(|i| <f32 as Lanes>::interpolate(&a[i], &b[i], &c[i], w))
+    }
+    #[inline(always)]
+    fn plane(a0: &Self, dx: &Self, dy: &Self, x: f32, y: f32) -> Self {
+        std::array::from_fn(|i| fma(dy[i], y, fma(dx[i], x, a0[i])))
     }
     #[inline(always)]
     fn lerp(a: &Self, b: &Self, t: f32) -> Self {
@@ -129,6 +153,10 @@ macro_rules! int_lanes {
             #[inline(always)]
             fn interpolate(a: &Self, _: &Self, _: &Self, _: (f32, f32)) -> Self {
                 *a
+            }
+            #[inline(always)]
+            fn plane(a0: &Self, _: &Self, _: &Self, _: f32, _: f32) -> Self {
+                *a0
             }
             #[inline(always)]
             fn lerp(a: &Self, _: &Self, _: f32) -> Self {
@@ -177,6 +205,10 @@ pub trait Varyings: Copy + Default + Send + Sync + 'static {
     fn copy_flat(&mut self, provoking: &Self);
     /// Field-wise difference `self - other` (used for derivatives).
     fn difference(&self, other: &Self) -> Self;
+    /// Evaluates plane coefficients (value at the origin `a0`, slopes `dx`, `dy`) at (x, y)
+    /// field by field ([`Lanes::plane`]); `#[flat]` fields are `a0`'s. Used for primitives
+    /// whose vertices have equal 1/w, where every qualifier interpolates linearly.
+    fn plane(a0: &Self, dx: &Self, dy: &Self, x: f32, y: f32) -> Self;
     /// Writes all lanes in field order (`out.len() == LANES`).
     fn write_lanes(&self, out: &mut [f32]);
     /// Reads all lanes in field order (`lanes.len() == LANES`).
@@ -195,6 +227,8 @@ impl Varyings for () {
     fn copy_flat(&mut self, _: &Self) {}
     #[inline(always)]
     fn difference(&self, _: &Self) -> Self {}
+    #[inline(always)]
+    fn plane(_: &Self, _: &Self, _: &Self, _: f32, _: f32) -> Self {}
     fn write_lanes(&self, _: &mut [f32]) {}
     fn read_lanes(_: &[f32]) -> Self {}
 }
@@ -219,6 +253,10 @@ macro_rules! plain_varyings {
             #[inline(always)]
             fn difference(&self, other: &Self) -> Self {
                 Lanes::sub(self, other)
+            }
+            #[inline(always)]
+            fn plane(a0: &Self, dx: &Self, dy: &Self, x: f32, y: f32) -> Self {
+                Lanes::plane(a0, dx, dy, x, y)
             }
             fn write_lanes(&self, out: &mut [f32]) {
                 Lanes::write_lanes(self, out)

@@ -77,6 +77,19 @@ impl Wrap {
     }
 }
 
+/// How λ's log2 is evaluated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum LodLog2 {
+    /// `log2` itself (the GL/Vulkan formula).
+    #[default]
+    Exact,
+    /// Opt-in approximation: `log2(x) ≈ e + (m - 1)` for `x = m * 2^e`, `m` in [1, 2):
+    /// exact at powers of two, linear in between (at most 0.086 above `log2`, 0.043 in
+    /// λ since λ = log2(ρ²)/2). What llvmpipe computes for implicit-derivative sampling
+    /// (`lp_build_fast_log2` in `lp_build_lod_selector`), for matching its images.
+    PiecewiseLinear,
+}
+
 /// Sampler state.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sampler {
@@ -106,6 +119,8 @@ pub struct Sampler {
     pub max_anisotropy: f32,
     /// How the fragment stage's implicit LOD is computed.
     pub lod_rule: LodRule,
+    /// Evaluation of log2 in λ (exact unless opted out).
+    pub lod_log2: LodLog2,
 }
 
 /// The rule for the level of detail of implicit-LOD sampling (both rules of the mission).
@@ -137,6 +152,7 @@ impl Default for Sampler {
             compare: None,
             max_anisotropy: 1.0,
             lod_rule: LodRule::Derivatives,
+            lod_log2: LodLog2::Exact,
         }
     }
 }
@@ -157,6 +173,7 @@ impl Sampler {
         compare: None,
         max_anisotropy: 1.0,
         lod_rule: LodRule::Derivatives,
+        lod_log2: LodLog2::Exact,
     };
 
     /// Nearest filtering, no mipmaps, repeat.
@@ -180,7 +197,16 @@ impl Sampler {
         let s = Vec2::new(size.0 as f32, size.1 as f32);
         let rho2 = (ddx * s).length_squared().max((ddy * s).length_squared());
         // log2(sqrt(x)) = 0.5 log2(x)
-        let lambda = 0.5 * rho2.log2() + self.lod_bias;
+        let log2 = match self.lod_log2 {
+            LodLog2::PiecewiseLinear if rho2.is_normal() => {
+                let bits = rho2.to_bits();
+                let e = ((bits >> 23) & 0xff) as i32 - 128; // floor(log2(x)) - 1
+                let m = f32::from_bits((bits & 0x007f_ffff) | 0x3f80_0000); // in [1, 2)
+                e as f32 + m
+            }
+            _ => rho2.log2(),
+        };
+        let lambda = 0.5 * log2 + self.lod_bias;
         lambda.clamp(self.min_lod, self.max_lod)
     }
 

@@ -150,12 +150,7 @@ impl ColorFormat {
                 px[1] = f32_to_unorm8(linear_to_srgb(c.y));
                 px[2] = f32_to_unorm8(linear_to_srgb(c.z));
             }
-            ColorFormat::Rgba8Unorm => {
-                px[0] = f32_to_unorm8(c.x);
-                px[1] = f32_to_unorm8(c.y);
-                px[2] = f32_to_unorm8(c.z);
-                px[3] = f32_to_unorm8(c.w);
-            }
+            ColorFormat::Rgba8Unorm => px[..4].copy_from_slice(&unorm8x4(c)),
             ColorFormat::Rgba8Srgb => {
                 px[0] = f32_to_unorm8(linear_to_srgb(c.x));
                 px[1] = f32_to_unorm8(linear_to_srgb(c.y));
@@ -256,6 +251,15 @@ pub fn f32_to_unorm8(x: f32) -> u8 {
     ((x * 255.0 + 8_388_608.0).to_bits() & 0xFF) as u8
 }
 
+/// [`f32_to_unorm8`] on four channels at once (SIMD through glam): the same bytes.
+#[inline(always)]
+pub fn unorm8x4(c: Vec4) -> [u8; 4] {
+    // NaN and negatives compare false: 0, as in the scalar rule.
+    let x = Vec4::select(c.cmpgt(Vec4::ZERO), c.min(Vec4::ONE), Vec4::ZERO);
+    let bits: [u32; 4] = bytemuck::cast(x * 255.0 + Vec4::splat(8_388_608.0));
+    [bits[0] as u8, bits[1] as u8, bits[2] as u8, bits[3] as u8]
+}
+
 /// The sRGB electro-optical transfer function: encoded [0, 1] to linear.
 #[inline]
 pub fn srgb_to_linear(s: f32) -> f32 {
@@ -310,6 +314,34 @@ mod tests {
         for b in 0..=255u8 {
             let lin = srgb_decode_lut()[b as usize];
             assert_eq!(f32_to_unorm8(linear_to_srgb(lin)), b, "byte {b}");
+        }
+    }
+
+    #[test]
+    fn four_channel_unorm_equals_the_scalar_rule() {
+        let vals = [
+            -1.0,
+            0.0,
+            0.001,
+            0.5,
+            127.5 / 255.0,
+            0.999,
+            1.0,
+            3.0,
+            f32::NAN,
+            f32::INFINITY,
+        ];
+        for &a in &vals {
+            for &b in &vals {
+                let c = Vec4::new(a, b, 1.0 - a, 0.25);
+                let s = [
+                    f32_to_unorm8(c.x),
+                    f32_to_unorm8(c.y),
+                    f32_to_unorm8(c.z),
+                    f32_to_unorm8(c.w),
+                ];
+                assert_eq!(unorm8x4(c), s, "{c}");
+            }
         }
     }
 

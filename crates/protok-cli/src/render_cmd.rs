@@ -168,7 +168,7 @@ pub fn run(job: &RenderJob, progress: bool) -> Result<Vec<PathBuf>, String> {
     let animation = job.frames.is_some_and(|(a, b)| b > a);
     let (first, last) = job.frames.unwrap_or((0, 0));
     let frames = shard_frames(first, last, job.shard);
-    let bar = if progress && (frames.len() > 1) {
+    let bar = if progress && frames.len() > 1 {
         let b = indicatif::ProgressBar::new(frames.len() as u64);
         b.set_style(
             indicatif::ProgressStyle::with_template(
@@ -176,6 +176,12 @@ pub fn run(job: &RenderJob, progress: bool) -> Result<Vec<PathBuf>, String> {
             )
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
         );
+        Some(b)
+    } else if progress {
+        // One frame: a spinner, so a long render (large size, high --ssaa) shows it is alive.
+        let b = indicatif::ProgressBar::new_spinner();
+        b.set_message(format!("rendering {}", job.scene));
+        b.enable_steady_tick(std::time::Duration::from_millis(120));
         Some(b)
     } else {
         None

@@ -72,10 +72,23 @@ pub fn load(path: impl AsRef<Path>) -> Result<Scene, Error> {
     }
     let roots: Vec<gltf::Node> = match doc.default_scene().or_else(|| doc.scenes().next()) {
         Some(s) => s.nodes().collect(),
-        None => doc.nodes().collect(),
+        None => {
+            // No scene: the nodes that are nobody's child are the roots.
+            let children: std::collections::HashSet<usize> = doc
+                .nodes()
+                .flat_map(|n| n.children().map(|c| c.index()).collect::<Vec<_>>())
+                .collect();
+            doc.nodes()
+                .filter(|n| !children.contains(&n.index()))
+                .collect()
+        }
     };
-    let mut stack: Vec<(gltf::Node, Mat4, usize)> =
-        roots.into_iter().map(|n| (n, Mat4::IDENTITY, 0)).collect();
+    // Depth first in file order: a stack popped from the end gets its items reversed.
+    let mut stack: Vec<(gltf::Node, Mat4, usize)> = roots
+        .into_iter()
+        .rev()
+        .map(|n| (n, Mat4::IDENTITY, 0))
+        .collect();
     while let Some((node, parent, depth)) = stack.pop() {
         if depth > 256 {
             return Err(load_err(
@@ -133,14 +146,85 @@ pub fn load(path: impl AsRef<Path>) -> Result<Scene, Error> {
                 direction: world.transform_vector3(Vec3::NEG_Z).normalize_or_zero(),
             });
         }
-        for child in node.children() {
+        let children: Vec<gltf::Node> = node.children().collect();
+        for child in children.into_iter().rev() {
             stack.push((child, world, depth + 1));
         }
     }
     Ok(scene)
 }
 
+/// Checks that an accessor's data lies inside its buffer view and buffer, before the `gltf`
+/// crate's reader touches it (the reader trusts the file).
+fn check_accessor(
+    a: &gltf::Accessor,
+    what: &str,
+    buffers: &[gltf::buffer::Data],
+) -> Result<(), String> {
+    let count = a.count();
+    if count == 0 {
+        return Err(format!("{what}: accessor {} has count 0", a.index()));
+    }
+    let elem = a.size();
+    let Some(view) = a.view() else {
+        return Err(format!(
+            "{what}: accessor {} has no buffer view (sparse-only accessors are not supported)",
+            a.index()
+        ));
+    };
+    let stride = view.stride().unwrap_or(elem);
+    if stride < elem {
+        return Err(format!(
+            "{what}: buffer view {} has byteStride {stride}, smaller than the {elem}-byte element of accessor {}",
+            view.index(),
+            a.index()
+        ));
+    }
+    let end = a
+        .offset()
+        .checked_add(
+            stride
+                .checked_mul(count - 1)
+                .ok_or("accessor size overflows")?,
+        )
+        .and_then(|v| v.checked_add(elem))
+        .ok_or_else(|| format!("{what}: accessor {} size overflows", a.index()))?;
+    if end > view.length() {
+        return Err(format!(
+            "{what}: accessor {} needs {end} bytes but buffer view {} has {}",
+            a.index(),
+            view.index(),
+            view.length()
+        ));
+    }
+    let buf_len = buffers.get(view.buffer().index()).map_or(0, |b| b.0.len());
+    if view.offset() + view.length() > buf_len {
+        return Err(format!(
+            "{what}: buffer view {} ends at byte {} of a {buf_len}-byte buffer",
+            view.index(),
+            view.offset() + view.length()
+        ));
+    }
+    Ok(())
+}
+
 fn primitive(p: &gltf::Primitive, buffers: &[gltf::buffer::Data]) -> Result<Option<Mesh>, String> {
+    for (sem, a) in p.attributes() {
+        check_accessor(&a, &format!("{sem:?}"), buffers)?;
+    }
+    if let Some(a) = p.indices() {
+        check_accessor(&a, "indices", buffers)?;
+    }
+    // The reader is trusted only after the checks above; a panic inside it still becomes an
+    // error rather than taking the process down.
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| read_primitive(p, buffers)))
+        .unwrap_or_else(|_| Err("malformed accessor data".to_string()))
+}
+
+fn read_primitive(
+    p: &gltf::Primitive,
+    buffers: &[gltf::buffer::Data],
+) -> Result<Option<Mesh>, String> {
     use gltf::mesh::Mode;
     let reader = p.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
     let Some(positions) = reader.read_positions() else {
@@ -208,13 +292,59 @@ fn primitive(p: &gltf::Primitive, buffers: &[gltf::buffer::Data]) -> Result<Opti
         }
     }
     if mesh.normals.is_empty() {
-        mesh.compute_normals();
+        // glTF: without normals, flat normals MUST be used.
+        mesh = flat_shaded(&mesh);
     }
     if mesh.tangents.is_empty() && !mesh.uvs.is_empty() {
         mesh.compute_tangents();
     }
     mesh.validate()?;
     Ok(Some(mesh))
+}
+
+/// Flat normals (glTF: a primitive without normals MUST be flat shaded): every corner gets
+/// its triangle's face normal. A vertex is split only where the faces that share it have
+/// different normals, so a flat surface keeps its vertices and indices as written.
+fn flat_shaded(m: &Mesh) -> Mesh {
+    let mut out = m.clone();
+    out.normals = vec![Vec3::ZERO; m.positions.len()];
+    let mut assigned = vec![false; m.positions.len()];
+    let mut indices = Vec::with_capacity(m.indices.len());
+    for tri in m.indices.chunks_exact(3) {
+        let p: [Vec3; 3] = std::array::from_fn(|k| m.positions[tri[k] as usize]);
+        let n = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero();
+        for &i in tri {
+            let i = i as usize;
+            if !assigned[i] {
+                assigned[i] = true;
+                out.normals[i] = n;
+                indices.push(i as u32);
+            } else if out.normals[i].dot(n) > 0.999_999 {
+                indices.push(i as u32);
+            } else {
+                // A corner of a face with another normal: its own copy of the vertex.
+                let j = out.positions.len();
+                out.positions.push(m.positions[i]);
+                out.normals.push(n);
+                if let Some(uv) = m.uvs.get(i) {
+                    out.uvs.push(*uv);
+                }
+                if let Some(uv) = m.uvs1.get(i) {
+                    out.uvs1.push(*uv);
+                }
+                if let Some(t) = m.tangents.get(i) {
+                    out.tangents.push(*t);
+                }
+                if let Some(c) = m.colors.get(i) {
+                    out.colors.push(*c);
+                }
+                assigned.push(true);
+                indices.push(j as u32);
+            }
+        }
+    }
+    out.indices = indices;
+    out
 }
 
 struct TextureCache<'a> {
@@ -240,11 +370,21 @@ impl TextureCache<'_> {
                 .chunks_exact(3)
                 .flat_map(|c| [c[0], c[1], c[2], 255])
                 .collect(),
+            // One and two channels are grey and grey + alpha (PNG's luma types).
             F::R8G8 => px
                 .chunks_exact(2)
-                .flat_map(|c| [c[0], c[1], 0, 255])
+                .flat_map(|c| [c[0], c[0], c[0], c[1]])
                 .collect(),
             F::R8 => px.iter().flat_map(|&c| [c, c, c, 255]).collect(),
+            // 16-bit channels, little-endian: keep the high byte.
+            F::R16 => px
+                .chunks_exact(2)
+                .flat_map(|c| [c[1], c[1], c[1], 255])
+                .collect(),
+            F::R16G16 => px
+                .chunks_exact(4)
+                .flat_map(|c| [c[1], c[1], c[1], c[3]])
+                .collect(),
             F::R16G16B16A16 => px.chunks_exact(2).map(|c| c[1]).collect(),
             F::R16G16B16 => px
                 .chunks_exact(6)

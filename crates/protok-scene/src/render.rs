@@ -146,7 +146,12 @@ impl FragmentShader for StdFs<'_> {
             }
         }
         if m.unlit {
-            return Some(base);
+            let alpha = if m.alpha_mode == AlphaMode::Blend {
+                base.w
+            } else {
+                1.0
+            };
+            return Some(base.truncate().extend(alpha));
         }
         let mut n = v.normal.normalize_or_zero();
         if !f.front_facing() && m.double_sided {
@@ -209,7 +214,13 @@ impl FragmentShader for StdFs<'_> {
         if let Some(t) = &m.emissive_texture {
             emissive *= Self::sample(f, t).truncate();
         }
-        Some((color + emissive).extend(base.w))
+        // Opaque and masked surfaces are opaque in the output (glTF); only BLEND keeps alpha.
+        let alpha = if m.alpha_mode == AlphaMode::Blend {
+            base.w
+        } else {
+            1.0
+        };
+        Some((color + emissive).extend(alpha))
     }
 }
 
@@ -321,7 +332,12 @@ pub fn render(
             p.raster.cull = CullMode::Back;
         }
         if material.alpha_mode == AlphaMode::Blend {
-            p.targets[0].blend = Some(BlendState::ALPHA);
+            // Colour: over; alpha: ONE, ONE_MINUS_SRC_ALPHA, so coverage accumulates and an
+            // opaque background stays opaque.
+            p.targets[0].blend = Some(BlendState {
+                color: BlendState::ALPHA.color,
+                alpha: BlendState::PREMULTIPLIED.alpha,
+            });
             p.depth_stencil.depth_write = false;
         }
         let vs = StdVs {

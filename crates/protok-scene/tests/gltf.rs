@@ -102,7 +102,7 @@ fn components(ty: &str) -> usize {
 impl Builder {
     /// A buffer view over `bytes` (4-byte aligned).
     fn view(&mut self, bytes: &[u8]) -> usize {
-        while self.bin.len() % 4 != 0 {
+        while !self.bin.len().is_multiple_of(4) {
             self.bin.push(0);
         }
         self.views.push(json!({
@@ -213,14 +213,14 @@ impl Builder {
         let mut doc = rest;
         doc["asset"] = json!({"version": "2.0"});
         let mut bin = self.bin.clone();
-        while bin.len() % 4 != 0 {
+        while !bin.len().is_multiple_of(4) {
             bin.push(0);
         }
         doc["buffers"] = json!([{ "byteLength": bin.len() }]);
         doc["bufferViews"] = json!(self.views);
         doc["accessors"] = json!(self.accessors);
         let mut js = serde_json::to_vec(&doc).unwrap();
-        while js.len() % 4 != 0 {
+        while !js.len().is_multiple_of(4) {
             js.push(b' ');
         }
         let total = 12 + 8 + js.len() + 8 + bin.len();
@@ -381,6 +381,29 @@ fn node_hierarchy_world_transforms_are_the_products_of_the_local_ones() {
     assert!(view_centre.z < 0.0 && view_centre.x.abs() < 1e-3 && view_centre.y.abs() < 1e-3);
 }
 
+/// A file without scenes: the loader shows every node, but a child node belongs under its
+/// parent, once, not also at the root.
+#[test]
+fn without_scenes_child_nodes_are_instanced_once_under_their_parent() {
+    let dir = TempDir::new("no-scene");
+    let mut b = Builder::default();
+    let pos = b.vec3s(&quad_positions());
+    let doc = b.gltf(json!({
+        "nodes": [
+            {"translation": [5.0, 0.0, 0.0], "children": [1]},
+            {"translation": [0.0, 1.0, 0.0], "mesh": 0}
+        ],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": pos}}]}]
+    }));
+    let scene = load(&write_json(&dir, "no-scene.gltf", &doc));
+    let worlds: Vec<Mat4> = scene.instances.iter().map(|i| i.world).collect();
+    assert_eq!(
+        worlds,
+        vec![Mat4::from_translation(Vec3::new(5.0, 1.0, 0.0))],
+        "one instance, under its parent"
+    );
+}
+
 // ---------------------------------------------------------------------------------------
 // Vertex attributes.
 // ---------------------------------------------------------------------------------------
@@ -537,7 +560,6 @@ fn missing_normals_are_computed_from_the_winding() {
 /// calculate flat normals". Two triangles folded along a shared edge (indexed, so the edge's
 /// vertices are shared) must each be shaded with their own face normal.
 #[test]
-#[ignore = "bug: missing glTF normals are smoothed across shared vertices, the spec requires flat normals"]
 fn missing_normals_are_flat_as_the_spec_requires() {
     let dir = TempDir::new("flat");
     let mut b = Builder::default();
@@ -796,7 +818,6 @@ fn grey_png_textures_expand_to_rgb() {
 /// A grey-and-alpha PNG (common for cut-out foliage) as a base colour texture: luminance in
 /// RGB and its alpha in A, as browsers and other viewers decode it.
 #[test]
-#[ignore = "bug: 8-bit grey+alpha PNGs (gltf Format::R8G8) load as (L, A, 0, 255): grey becomes red, the alpha is lost"]
 fn grey_alpha_png_textures_keep_their_alpha() {
     let dir = TempDir::new("grey-alpha");
     let mut b = Builder::default();
@@ -822,7 +843,6 @@ fn grey_alpha_png_textures_keep_their_alpha() {
 
 /// 16-bit grey PNGs are common for roughness, occlusion and height maps.
 #[test]
-#[ignore = "bug: 16-bit grey PNGs (gltf Format::R16, and R16G16) are rejected as an unsupported pixel format"]
 fn sixteen_bit_grey_png_textures_load() {
     let dir = TempDir::new("grey16");
     let mut b = Builder::default();
@@ -927,6 +947,7 @@ fn samplers_map_filters_and_wrap_modes() {
 fn cameras_doc() -> (Value, Quat) {
     let r1 = Quat::from_rotation_y(0.4) * Quat::from_rotation_x(-0.3);
     let doc = Builder::default().gltf(json!({
+        "scenes": [{"nodes": [0, 1, 2]}],
         "nodes": [
             {"name": "persp", "camera": 0, "translation": [0.0, 1.0, 5.0]},
             {"name": "infinite", "camera": 1, "rotation": r1.to_array()},
@@ -1027,7 +1048,6 @@ fn cameras_perspective_infinite_and_orthographic() {
 /// `Scene::cameras` is documented as "in file order", and `default_camera` (and `protok
 /// render --camera 0`) as the first camera.
 #[test]
-#[ignore = "bug: glTF cameras (and lights, instances) come out in reverse node order: the node traversal is a LIFO stack, so default_camera is the last camera"]
 fn cameras_keep_file_order_and_the_default_is_the_first() {
     let dir = TempDir::new("camera-order");
     let (doc, _) = cameras_doc();
@@ -1082,8 +1102,9 @@ fn punctual_lights_take_their_node_transforms() {
             {"type": "point", "intensity": 20.0, "range": 6.0},
             {"type": "spot", "intensity": 50.0,
              "spot": {"innerConeAngle": 0.2, "outerConeAngle": 0.5}},
-            {"type": "spot"}
+            {"type": "spot", "spot": {}}
         ]}},
+        "scenes": [{"nodes": [0, 1, 3, 4]}],
         "nodes": [
             {"rotation": Quat::from_rotation_x(-FRAC_PI_2).to_array(),
              "extensions": {"KHR_lights_punctual": {"light": 0}}},
@@ -1176,7 +1197,8 @@ fn uv_transform_apply_matches_the_extension_matrix() {
         },
         UvTransform {
             offset: Vec2::ZERO,
-            rotation: 0.392_699,
+            // TextureTransformTest's 22.5 degrees.
+            rotation: std::f32::consts::FRAC_PI_8,
             scale: Vec2::ONE,
         },
         UvTransform {
@@ -1420,7 +1442,6 @@ fn accessor_count_mismatch_is_an_error_naming_the_attribute() {
 /// Malformed files are errors, never panics: an accessor with a byte stride smaller than
 /// its element (a VEC3 of floats every 4 bytes).
 #[test]
-#[ignore = "bug: a byteStride smaller than the accessor's element makes gltf::load panic (inside the gltf crate's reader) instead of returning Err"]
 fn too_small_byte_stride_is_an_error_not_a_panic() {
     let dir = TempDir::new("errors-stride");
     let mut b = Builder::default();
@@ -1438,7 +1459,6 @@ fn too_small_byte_stride_is_an_error_not_a_panic() {
 /// Malformed files are errors, never panics: an accessor of count 0 (the schema's minimum
 /// is 1).
 #[test]
-#[ignore = "bug: an accessor with count 0 makes gltf::load panic (subtract with overflow in the gltf crate's reader) instead of returning Err"]
 fn zero_count_accessor_is_an_error_not_a_panic() {
     let dir = TempDir::new("errors-zero");
     let mut b = Builder::default();
@@ -1454,7 +1474,6 @@ fn zero_count_accessor_is_an_error_not_a_panic() {
 
 /// An attribute whose data runs past the end of its buffer view is corrupt, not absent.
 #[test]
-#[ignore = "bug: an attribute accessor that runs past its buffer view is silently dropped (the reader returns None): NORMAL is recomputed, POSITION reports 'no POSITION attribute'"]
 fn attribute_outside_its_buffer_view_is_an_error() {
     let dir = TempDir::new("errors-bounds");
     let mut b = Builder::default();

@@ -1,0 +1,547 @@
+//! The `protok` command, run as a process: help, scene listing, rendering stills, EXR and
+//! sharded animations, glTF and OBJ files, and every error path (one `protok:` line on
+//! stderr, exit status 1; clap's usage errors exit 2; never a panic).
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const EXE: &str = env!("CARGO_BIN_EXE_protok");
+
+/// A fresh folder under the system temp dir, removed when dropped.
+struct TempDir(PathBuf);
+
+impl TempDir {
+    fn new(name: &str) -> TempDir {
+        let p = std::env::temp_dir().join(format!("protok-cli-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&p);
+        std::fs::create_dir_all(&p).unwrap();
+        TempDir(p)
+    }
+    fn path(&self, file: &str) -> PathBuf {
+        self.0.join(file)
+    }
+    fn s(&self, file: &str) -> String {
+        self.path(file).display().to_string()
+    }
+    /// The names in the folder, sorted.
+    fn files(&self) -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(&self.0)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn protok(args: &[&str]) -> Output {
+    let out = Command::new(EXE)
+        .args(args)
+        .output()
+        .expect("run the protok binary");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !err.contains("panicked"),
+        "protok {args:?} panicked:\n{err}"
+    );
+    out
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// Runs and expects success.
+fn ok(args: &[&str]) -> Output {
+    let o = protok(args);
+    assert!(
+        o.status.success(),
+        "protok {args:?} failed ({:?}):\n{}",
+        o.status.code(),
+        stderr(&o)
+    );
+    o
+}
+
+/// Runs and expects one `protok: ...` line on stderr and exit status 1; returns the line.
+fn fails(args: &[&str]) -> String {
+    let o = protok(args);
+    let err = stderr(&o);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "protok {args:?}: exit status (stderr: {err})"
+    );
+    let lines: Vec<&str> = err.lines().collect();
+    assert_eq!(
+        lines.len(),
+        1,
+        "protok {args:?}: one line on stderr, got {err:?}"
+    );
+    assert!(
+        lines[0].starts_with("protok: "),
+        "protok {args:?}: {:?}",
+        lines[0]
+    );
+    lines[0].to_string()
+}
+
+fn png_size(path: &Path) -> (u32, u32) {
+    let img = image::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    (img.width(), img.height())
+}
+
+// ---------------------------------------------------------------------------------------
+// Help and listing.
+// ---------------------------------------------------------------------------------------
+
+#[test]
+fn help_for_the_command_and_each_subcommand() {
+    let o = ok(&["--help"]);
+    let text = stdout(&o);
+    for sub in ["render", "scenes", "bench", "replay"] {
+        assert!(text.contains(sub), "--help lists {sub}:\n{text}");
+    }
+    for sub in ["render", "scenes", "bench", "replay"] {
+        let o = ok(&[sub, "--help"]);
+        let t = stdout(&o);
+        assert!(t.contains("Usage"), "{sub} --help:\n{t}");
+    }
+    let t = stdout(&ok(&["render", "--help"]));
+    for flag in [
+        "--size", "--ssaa", "--frames", "--shard", "--camera", "--out",
+    ] {
+        assert!(t.contains(flag), "render --help documents {flag}");
+    }
+    ok(&["help", "render"]);
+    let v = stdout(&ok(&["--version"]));
+    assert!(v.starts_with("protok "), "{v}");
+}
+
+#[test]
+fn scenes_lists_the_builtin_scenes() {
+    let o = ok(&["scenes"]);
+    let text = stdout(&o);
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), protok_scene::builtin::SCENES.len());
+    for ((name, what), line) in protok_scene::builtin::SCENES.iter().zip(&lines) {
+        assert_eq!(line.split_whitespace().next(), Some(*name), "{line}");
+        assert!(line.contains(what), "{line}");
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Rendering.
+// ---------------------------------------------------------------------------------------
+
+#[test]
+fn render_a_builtin_scene_to_png() {
+    let dir = TempDir::new("png");
+    let out = dir.s("x.png");
+    let o = ok(&[
+        "render",
+        "teapot",
+        "--size",
+        "64x36",
+        "--threads",
+        "2",
+        "--out",
+        &out,
+    ]);
+    let err = stderr(&o);
+    assert!(err.starts_with("protok: 1 frame(s)"), "{err}");
+    assert_eq!(png_size(&dir.path("x.png")), (64, 36));
+    let img = image::open(dir.path("x.png")).unwrap().to_rgba8();
+    let first = img.get_pixel(0, 0);
+    assert!(img.pixels().any(|p| p != first), "not a flat image");
+    assert_eq!(dir.files(), vec!["x.png"], "no leftover temporary file");
+}
+
+#[test]
+fn render_to_exr_writes_openexr() {
+    let dir = TempDir::new("exr");
+    let out = dir.s("x.exr");
+    ok(&[
+        "render",
+        "teapot",
+        "--size",
+        "64x36",
+        "--threads",
+        "2",
+        "--out",
+        &out,
+    ]);
+    let bytes = std::fs::read(dir.path("x.exr")).unwrap();
+    assert_eq!(
+        &bytes[..4],
+        &[0x76, 0x2f, 0x31, 0x01],
+        "OpenEXR magic number"
+    );
+    let t = protok::Texture::load(dir.path("x.exr"), protok::ColorSpace::Linear).unwrap();
+    assert_eq!((t.width(), t.height()), (64, 36));
+    assert_eq!(dir.files(), vec!["x.exr"]);
+}
+
+#[test]
+fn render_with_ssaa_and_into_a_new_folder() {
+    let dir = TempDir::new("ssaa");
+    let out = dir.s("sub/folder/y.png");
+    ok(&[
+        "render",
+        "alpha",
+        "--size",
+        "32x18",
+        "--ssaa",
+        "2",
+        "--threads",
+        "2",
+        "--out",
+        &out,
+    ]);
+    assert_eq!(png_size(&dir.path("sub/folder/y.png")), (32, 18));
+}
+
+#[test]
+fn uppercase_output_extension_is_accepted() {
+    let dir = TempDir::new("upper");
+    let out = dir.s("X.PNG");
+    ok(&[
+        "render",
+        "teapot",
+        "--size",
+        "16x16",
+        "--threads",
+        "2",
+        "--out",
+        &out,
+    ]);
+    assert_eq!(png_size(&dir.path("X.PNG")), (16, 16));
+    assert_eq!(dir.files(), vec!["X.PNG"]);
+}
+
+#[test]
+fn frames_and_shards_write_exactly_their_frames() {
+    let dir = TempDir::new("shard");
+    let out = dir.s("x.png");
+    let o = ok(&[
+        "render",
+        "teapot",
+        "--size",
+        "16x9",
+        "--threads",
+        "2",
+        "--frames",
+        "0..5",
+        "--shard",
+        "1/3",
+        "--out",
+        &out,
+    ]);
+    assert!(
+        stderr(&o).starts_with("protok: 2 frame(s)"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(dir.files(), vec!["x_0001.png", "x_0004.png"]);
+    for f in dir.files() {
+        assert_eq!(png_size(&dir.path(&f)), (16, 9));
+    }
+
+    let dir = TempDir::new("shard-all");
+    let out = dir.s("x.png");
+    ok(&[
+        "render",
+        "teapot",
+        "--size",
+        "16x9",
+        "--threads",
+        "2",
+        "--frames",
+        "0..2",
+        "--shard",
+        "0/1",
+        "--out",
+        &out,
+    ]);
+    assert_eq!(dir.files(), vec!["x_0000.png", "x_0001.png", "x_0002.png"]);
+    // A turntable: the frames differ.
+    let a = image::open(dir.path("x_0000.png")).unwrap().to_rgba8();
+    let b = image::open(dir.path("x_0002.png")).unwrap().to_rgba8();
+    assert_ne!(a.as_raw(), b.as_raw(), "the camera turns between frames");
+
+    // Shards together render every frame once: 2/3 gets 2 and 5.
+    let dir = TempDir::new("shard-last");
+    let out = dir.s("x.exr");
+    ok(&[
+        "render",
+        "teapot",
+        "--size",
+        "8x8",
+        "--threads",
+        "2",
+        "--frames",
+        "0..5",
+        "--shard",
+        "2/3",
+        "--out",
+        &out,
+    ]);
+    assert_eq!(dir.files(), vec!["x_0002.exr", "x_0005.exr"]);
+}
+
+/// A triangle in a glTF file with an external .bin buffer, and an orthographic camera.
+fn write_gltf(dir: &TempDir) -> String {
+    let pos: [f32; 9] = [-1.0, -1.0, 0.0, 1.0, -1.0, 0.0, 0.0, 1.0, 0.0];
+    let bin: Vec<u8> = pos.iter().flat_map(|v| v.to_le_bytes()).collect();
+    std::fs::write(dir.path("tri.bin"), &bin).unwrap();
+    let doc = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "scenes": [{"nodes": [0, 1]}],
+        "nodes": [{"mesh": 0}, {"camera": 0, "translation": [0.0, 0.0, 2.0]}],
+        "cameras": [{"type": "orthographic",
+                     "orthographic": {"xmag": 1.0, "ymag": 1.0, "znear": 0.1, "zfar": 10.0}}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "material": 0}]}],
+        "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [1.0, 0.0, 0.0, 1.0]},
+                       "extensions": {"KHR_materials_unlit": {}}}],
+        "extensionsUsed": ["KHR_materials_unlit"],
+        "buffers": [{"byteLength": bin.len(), "uri": "tri.bin"}],
+        "bufferViews": [{"buffer": 0, "byteLength": bin.len()}],
+        "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+                       "min": [-1.0, -1.0, 0.0], "max": [1.0, 1.0, 0.0]}]
+    });
+    let p = dir.s("tri.gltf");
+    std::fs::write(&p, serde_json::to_vec(&doc).unwrap()).unwrap();
+    p
+}
+
+#[test]
+fn render_gltf_and_obj_files() {
+    let dir = TempDir::new("files");
+    let gltf = write_gltf(&dir);
+    let out = dir.s("g.png");
+    ok(&[
+        "render",
+        &gltf,
+        "--size",
+        "16x16",
+        "--camera",
+        "0",
+        "--threads",
+        "2",
+        "--out",
+        &out,
+    ]);
+    let img = image::open(dir.path("g.png")).unwrap().to_rgba8();
+    // The unlit red triangle covers the centre, the background the top corners.
+    assert_eq!(img.get_pixel(8, 10).0, [255, 0, 0, 255]);
+    assert_ne!(img.get_pixel(0, 0).0, [255, 0, 0, 255]);
+
+    let obj = dir.s("q.obj");
+    std::fs::write(&obj, "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nf 1 2 3 4\n").unwrap();
+    let out = dir.s("o.png");
+    ok(&[
+        "render",
+        &obj,
+        "--size",
+        "16x16",
+        "--threads",
+        "2",
+        "--out",
+        &out,
+    ]);
+    assert_eq!(png_size(&dir.path("o.png")), (16, 16));
+}
+
+// ---------------------------------------------------------------------------------------
+// Errors.
+// ---------------------------------------------------------------------------------------
+
+#[test]
+fn unknown_scene_lists_the_builtin_scenes() {
+    let dir = TempDir::new("e-scene");
+    let out = dir.s("x.png");
+    let e = fails(&["render", "no-such-scene", "--size", "8x8", "--out", &out]);
+    assert!(e.contains("no-such-scene"), "{e}");
+    for (name, _) in protok_scene::builtin::SCENES {
+        assert!(e.contains(name), "{e} lists {name}");
+    }
+    assert!(dir.files().is_empty(), "nothing written");
+}
+
+#[test]
+fn missing_and_unsupported_scene_files() {
+    let dir = TempDir::new("e-file");
+    let out = dir.s("x.png");
+    let missing = dir.s("missing.gltf");
+    let e = fails(&["render", &missing, "--size", "8x8", "--out", &out]);
+    assert!(e.contains(&missing), "{e}");
+    let missing = dir.s("missing.obj");
+    let e = fails(&["render", &missing, "--size", "8x8", "--out", &out]);
+    assert!(e.contains(&missing), "{e}");
+    let bad = dir.s("bad.gltf");
+    std::fs::write(&bad, "{ not json").unwrap();
+    let e = fails(&["render", &bad, "--size", "8x8", "--out", &out]);
+    assert!(e.contains(&bad), "{e}");
+    let txt = dir.s("notes.txt");
+    std::fs::write(&txt, "hello").unwrap();
+    let e = fails(&["render", &txt, "--size", "8x8", "--out", &out]);
+    assert!(e.contains("notes.txt") && e.contains("unsupported"), "{e}");
+    assert!(!dir.path("x.png").exists());
+}
+
+#[test]
+fn bad_render_options_are_one_line_errors() {
+    let dir = TempDir::new("e-opts");
+    let out = dir.s("x.png");
+    let cases: &[(&[&str], &str)] = &[
+        (&["--size", "abc"], "size"),
+        (&["--size", "0x10"], "size"),
+        (&["--size", "64x"], "size"),
+        (&["--size", "20000x10"], "size"),
+        (&["--frames", "5..2"], "frames"),
+        (&["--frames", "a..b"], "frames"),
+        (&["--frames", "0..3", "--shard", "3/3"], "shard"),
+        (&["--frames", "0..3", "--shard", "1/0"], "shard"),
+        (&["--frames", "0..3", "--shard", "one"], "shard"),
+        (&["--ssaa", "0"], "ssaa"),
+        (&["--ssaa", "9"], "ssaa"),
+        (&["--camera", "5"], "camera"),
+    ];
+    for (extra, word) in cases {
+        let mut args = vec!["render", "teapot", "--threads", "2", "--out", &out];
+        if !extra.contains(&"--size") {
+            args.extend_from_slice(&["--size", "8x8"]);
+        }
+        args.extend_from_slice(extra);
+        let e = fails(&args);
+        assert!(e.contains(word), "{extra:?}: {e}");
+    }
+    for bad_out in ["x.jpg", "x", "x.png.txt"] {
+        let p = dir.s(bad_out);
+        let e = fails(&["render", "teapot", "--size", "8x8", "--out", &p]);
+        assert!(e.contains(".png") && e.contains(".exr"), "{e}");
+    }
+    // The output's folder cannot be created: a file is in the way.
+    std::fs::write(dir.path("file"), "x").unwrap();
+    let p = dir.s("file/x.png");
+    let e = fails(&[
+        "render",
+        "teapot",
+        "--size",
+        "8x8",
+        "--threads",
+        "2",
+        "--out",
+        &p,
+    ]);
+    assert!(e.contains("file"), "{e}");
+    assert_eq!(dir.files(), vec!["file"], "nothing else written");
+}
+
+#[test]
+fn usage_errors_exit_2() {
+    for args in [
+        &["render", "--bogus"][..],
+        &["render", "--ssaa", "many"],
+        &["render", "--camera", "-1"],
+        &["frobnicate"],
+        &[],
+    ] {
+        let o = protok(args);
+        assert_eq!(o.status.code(), Some(2), "protok {args:?}: {}", stderr(&o));
+        assert!(!stderr(&o).is_empty());
+    }
+}
+
+#[test]
+fn replay_renders_a_trace_and_names_the_draw_of_a_malformed_one() {
+    let dir = TempDir::new("replay");
+    let good = serde_json::json!({
+        "width": 8, "height": 8,
+        "draws": [{"positions": [[-1, -1, 0], [1, -1, 0], [0, 1, 0]],
+                   "colors": [[1, 0, 0, 1], [1, 0, 0, 1], [1, 0, 0, 1]]}]
+    });
+    let t = dir.s("good.json");
+    std::fs::write(&t, good.to_string()).unwrap();
+    let out = dir.s("good.png");
+    ok(&["replay", &t, "--threads", "2", "--out", &out]);
+    let img = image::open(dir.path("good.png")).unwrap().to_rgba8();
+    assert_eq!((img.width(), img.height()), (8, 8));
+    assert_eq!(img.get_pixel(4, 5).0, [255, 0, 0, 255]);
+
+    let ok_draw = serde_json::json!({"positions": [[-1, -1, 0], [1, -1, 0], [0, 1, 0]]});
+    let bad_draws = [
+        serde_json::json!({"positions": "oops"}),
+        serde_json::json!({"positions": [[0, 0, 0]], "bogus": 1}),
+        serde_json::json!({"positions": [[0, 0, 0], [1, 0, 0], [0, 1, 0]], "indices": [0, 1, 7]}),
+        serde_json::json!({"positions": [[0, 0, 0], [1, 0, 0]], "colors": [[1, 1, 1, 1]]}),
+        serde_json::json!({"positions": [[0, 0, 0], [1, 0, 0], [0, 1, 0]],
+                           "texture": {"png": "missing.png"}}),
+        serde_json::json!({"positions": [[0, 0, 0], [1, 0, 0], [0, 1, 0]],
+                           "texture": {"checker": {"size": 48, "cell": 8,
+                               "colors": [[0, 0, 0, 255], [255, 255, 255, 255]]},
+                               "mipmaps": true}}),
+    ];
+    for (i, bad) in bad_draws.iter().enumerate() {
+        let doc = serde_json::json!({"width": 8, "height": 8, "draws": [ok_draw, bad]});
+        let t = dir.s(&format!("bad{i}.json"));
+        std::fs::write(&t, doc.to_string()).unwrap();
+        let out = dir.s(&format!("bad{i}.png"));
+        let e = fails(&["replay", &t, "--threads", "2", "--out", &out]);
+        assert!(e.contains("draw 1"), "{bad}: {e}");
+        assert!(e.contains(&t), "names the trace: {e}");
+        assert!(!dir.path(&format!("bad{i}.png")).exists());
+    }
+    // Not JSON, and no file.
+    let t = dir.s("broken.json");
+    std::fs::write(&t, "{\"width\": 8,").unwrap();
+    let e = fails(&["replay", &t, "--out", &dir.s("b.png")]);
+    assert!(e.contains(&t), "{e}");
+    let e = fails(&["replay", &dir.s("none.json"), "--out", &dir.s("b.png")]);
+    assert!(e.contains("none.json"), "{e}");
+}
+
+#[test]
+fn bench_rejects_an_unknown_workload() {
+    let e = fails(&[
+        "bench",
+        "--workload",
+        "nope",
+        "--frames",
+        "1",
+        "--warmup",
+        "0",
+    ]);
+    assert!(e.contains("nope") && e.contains("fill"), "{e}");
+}
+
+/// A malformed glTF (a 4-byte stride for 12-byte VEC3 elements) is an error, not a panic.
+#[test]
+fn malformed_gltf_is_an_error_not_a_panic() {
+    let dir = TempDir::new("e-stride");
+    let bin = vec![0u8; 36];
+    std::fs::write(dir.path("s.bin"), &bin).unwrap();
+    let doc = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "scenes": [{"nodes": [0]}],
+        "nodes": [{"mesh": 0}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
+        "buffers": [{"byteLength": 36, "uri": "s.bin"}],
+        "bufferViews": [{"buffer": 0, "byteLength": 36, "byteStride": 4}],
+        "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+                       "min": [0.0, 0.0, 0.0], "max": [0.0, 0.0, 0.0]}]
+    });
+    let p = dir.s("s.gltf");
+    std::fs::write(&p, doc.to_string()).unwrap();
+    let e = fails(&["render", &p, "--size", "8x8", "--out", &dir.s("x.png")]);
+    assert!(e.contains(&p), "{e}");
+}

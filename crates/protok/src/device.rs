@@ -347,26 +347,53 @@ impl Device {
             return (0, RasterStats::default());
         }
         let tiles = split_tiles(targets, grid);
-        let stats = self.pool.install(|| {
-            tiles
-                .into_par_iter()
-                .enumerate()
-                .map(|(t, mut tile)| {
-                    let mut st = RasterStats::default();
-                    for c in &chunks {
-                        for &pi in c.bin(t) {
-                            rasterize(fs, be, &c.prims[pi as usize], &mut tile, &mut st);
-                        }
-                    }
-                    st
-                })
-                .reduce(RasterStats::default, |mut a, b| {
-                    a.add(&b);
-                    a
-                })
+        // The merge specialisation this draw runs (see `raster::merge_kind`).
+        use crate::raster::merge_kind::{DEPTH, FAST_RGBA8, STENCIL};
+        let fast = be.targets.len() == 1
+            && <FS::Output as crate::shader::FragmentOutput>::TARGETS >= 1
+            && be.targets[0].format == crate::ColorFormat::Rgba8Unorm
+            && be.targets[0].blend.is_none()
+            && be.targets[0].mask == 15;
+        let kind = if be.depth.is_some() { DEPTH } else { 0 }
+            | if be.stencil.is_some() { STENCIL } else { 0 }
+            | if fast { FAST_RGBA8 } else { 0 };
+        let stats = self.pool.install(|| match kind {
+            0 => raster_tiles::<FS, 0>(fs, be, &chunks, tiles),
+            1 => raster_tiles::<FS, 1>(fs, be, &chunks, tiles),
+            2 => raster_tiles::<FS, 2>(fs, be, &chunks, tiles),
+            3 => raster_tiles::<FS, 3>(fs, be, &chunks, tiles),
+            4 => raster_tiles::<FS, 4>(fs, be, &chunks, tiles),
+            5 => raster_tiles::<FS, 5>(fs, be, &chunks, tiles),
+            6 => raster_tiles::<FS, 6>(fs, be, &chunks, tiles),
+            _ => raster_tiles::<FS, 7>(fs, be, &chunks, tiles),
         });
         (rasterized, stats)
     }
+}
+
+/// The back end: every tile, in parallel, runs its bins of every chunk in order.
+fn raster_tiles<FS: FragmentShader, const M: u8>(
+    fs: &FS,
+    be: &BackEnd,
+    chunks: &[Chunk<FS::Varyings>],
+    tiles: Vec<TileTargets>,
+) -> RasterStats {
+    tiles
+        .into_par_iter()
+        .enumerate()
+        .map(|(t, mut tile)| {
+            let mut st = RasterStats::default();
+            for c in chunks {
+                for &pi in c.bin(t) {
+                    rasterize::<FS, M>(fs, be, &c.prims[pi as usize], &mut tile, &mut st);
+                }
+            }
+            st
+        })
+        .reduce(RasterStats::default, |mut a, b| {
+            a.add(&b);
+            a
+        })
 }
 
 /// Set-up primitives of one front-end chunk and their tile bins (counting-sorted by tile,

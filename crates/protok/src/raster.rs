@@ -9,7 +9,7 @@
 //! derivatives), with the early depth test whenever the shader cannot change its outcome.
 use crate::merge::{apply_write_mask, blend, depth_test, stencil_test, stencil_write};
 use crate::pipeline::{BlendState, CompareFunction, StencilState};
-use crate::resources::format::{ColorFormat, DepthFormat};
+use crate::resources::format::{unorm8x4, ColorFormat, DepthFormat};
 use crate::resources::target::{TILE_SHIFT, TILE_SIZE};
 use crate::setup::{block_inside, block_outside, RasterPrim, SUBPIXEL};
 use crate::shader::{Fragment, FragmentOutput, FragmentShader, Quad};
@@ -18,6 +18,18 @@ use glam::Vec4;
 
 /// Side of the blocks classified before per-pixel work.
 const BLOCK: i32 = 8;
+
+/// Merge specialisation bits, fixed per draw and compiled into the raster loop (a const
+/// generic), so the per-fragment code has no branches for state the draw does not use.
+pub(crate) mod merge_kind {
+    /// A depth test or depth write is enabled and a depth buffer is bound.
+    pub const DEPTH: u8 = 1;
+    /// A stencil test is enabled and the depth buffer has a stencil aspect.
+    pub const STENCIL: u8 = 2;
+    /// One RGBA8 unorm target written without blending or masking: a direct 4-byte store.
+    pub const FAST_RGBA8: u8 = 4;
+}
+use merge_kind::{DEPTH, FAST_RGBA8, STENCIL};
 
 /// Depth test state of a draw with a bound depth buffer.
 #[derive(Clone, Copy, Debug)]
@@ -93,7 +105,7 @@ impl RasterStats {
 }
 
 /// Rasterizes one primitive into one tile.
-pub(crate) fn rasterize<FS: FragmentShader>(
+pub(crate) fn rasterize<FS: FragmentShader, const M: u8>(
     fs: &FS,
     be: &BackEnd,
     prim: &RasterPrim<FS::Varyings>,
@@ -110,7 +122,7 @@ pub(crate) fn rasterize<FS: FragmentShader>(
     let e = &prim.edges;
     // Small primitives (most of a dense mesh) skip the block classification.
     if x1 - x0 <= BLOCK && y1 - y0 <= BLOCK {
-        quads(
+        quads::<FS, M>(
             fs,
             be,
             prim,
@@ -134,7 +146,7 @@ pub(crate) fn rasterize<FS: FragmentShader>(
                     (bx + BLOCK).min(x1),
                     (by + BLOCK).min(y1),
                 ];
-                quads(fs, be, prim, tile, area, [x0, y0, x1, y1], full, stats);
+                quads::<FS, M>(fs, be, prim, tile, area, [x0, y0, x1, y1], full, stats);
             }
             bx += BLOCK;
         }
@@ -146,7 +158,7 @@ pub(crate) fn rasterize<FS: FragmentShader>(
 /// `full` when the area is known to be inside all three edges.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn quads<FS: FragmentShader>(
+fn quads<FS: FragmentShader, const M: u8>(
     fs: &FS,
     be: &BackEnd,
     prim: &RasterPrim<FS::Varyings>,
@@ -196,7 +208,7 @@ fn quads<FS: FragmentShader>(
                 mask
             };
             if mask != 0 {
-                shade_quad(fs, be, prim, tile, qx, qy, mask, &e0, &e2, stats);
+                shade_quad::<FS, M>(fs, be, prim, tile, qx, qy, mask, &e0, &e2, stats);
             }
             for i in 0..3 {
                 ev[i] += 2 * step_x[i];
@@ -210,7 +222,7 @@ fn quads<FS: FragmentShader>(
 /// Interpolates, tests, shades and merges one 2x2 quad.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn shade_quad<FS: FragmentShader>(
+fn shade_quad<FS: FragmentShader, const M: u8>(
     fs: &FS,
     be: &BackEnd,
     prim: &RasterPrim<FS::Varyings>,
@@ -242,7 +254,7 @@ fn shade_quad<FS: FragmentShader>(
     let _ = e_ca;
     // Depth keys, quantized once for the test and the write.
     let mut keys = [0u32; 4];
-    if let Some(dc) = &be.depth {
+    if let (true, Some(dc)) = (M & DEPTH != 0, &be.depth) {
         for (k, &z) in keys.iter_mut().zip(&depth) {
             *k = dc.format.quantize(z);
         }
@@ -253,9 +265,11 @@ fn shade_quad<FS: FragmentShader>(
 
     // Early tests, before any interpolation: decide which lanes are shaded.
     let mut live = coverage;
-    if be.early && (be.depth.is_some() || be.stencil.is_some()) {
+    if be.early && M & (DEPTH | STENCIL) != 0 {
         for (l, &key) in keys.iter().enumerate() {
-            if live & (1 << l) != 0 && !test_lane(be, prim.front, tile, lane_index(l), key, stats) {
+            if live & (1 << l) != 0
+                && !test_lane::<M>(be, prim.front, tile, lane_index(l), key, stats)
+            {
                 live &= !(1 << l);
             }
         }
@@ -338,22 +352,30 @@ fn shade_quad<FS: FragmentShader>(
             _ => lane_key,
         };
         if !be.early
-            && (be.depth.is_some() || be.stencil.is_some())
-            && !test_lane(be, prim.front, tile, idx, key, stats)
+            && M & (DEPTH | STENCIL) != 0
+            && !test_lane::<M>(be, prim.front, tile, idx, key, stats)
         {
             continue;
         }
         // Passed: stencil pass op and depth write.
-        if let (Some(st), Some(s)) = (&be.stencil, tile.stencil.as_deref_mut()) {
-            let face = if prim.front { &st.front } else { &st.back };
-            s[idx] = stencil_write(st, face.pass_op, s[idx]);
+        if M & STENCIL != 0 {
+            if let (Some(st), Some(s)) = (&be.stencil, tile.stencil.as_deref_mut()) {
+                let face = if prim.front { &st.front } else { &st.back };
+                s[idx] = stencil_write(st, face.pass_op, s[idx]);
+            }
         }
-        if let (Some(dc), Some(d)) = (&be.depth, tile.depth.as_deref_mut()) {
-            if dc.write {
-                d[idx] = key;
+        if M & DEPTH != 0 {
+            if let (Some(dc), Some(d)) = (&be.depth, tile.depth.as_deref_mut()) {
+                if dc.write {
+                    d[idx] = key;
+                }
             }
         }
         stats.fragments_written += 1;
+        if M & FAST_RGBA8 != 0 {
+            tile.colors[0][idx * 4..idx * 4 + 4].copy_from_slice(&unorm8x4(out.color(0)));
+            continue;
+        }
         let n = FS::Output::TARGETS.min(be.targets.len());
         for t in 0..n {
             let tc = &be.targets[t];
@@ -387,7 +409,7 @@ fn shade_quad<FS: FragmentShader>(
 /// Stencil and depth tests of one lane (`key` is the quantized depth). Failing ops (stencil fail, depth fail) are applied
 /// here; the pass op and depth write are applied by the caller once the fragment survives.
 #[inline(always)]
-fn test_lane(
+fn test_lane<const M: u8>(
     be: &BackEnd,
     front: bool,
     tile: &mut TileTargets,
@@ -395,7 +417,8 @@ fn test_lane(
     key: u32,
     stats: &mut RasterStats,
 ) -> bool {
-    if let (Some(st), Some(s)) = (&be.stencil, tile.stencil.as_deref_mut()) {
+    if let (true, Some(st), Some(s)) = (M & STENCIL != 0, &be.stencil, tile.stencil.as_deref_mut())
+    {
         let face = if front { &st.front } else { &st.back };
         let stored = s[idx];
         if !stencil_test(st, face, stored) {
@@ -412,7 +435,7 @@ fn test_lane(
         }
         return true;
     }
-    if let (Some(dc), Some(d)) = (&be.depth, tile.depth.as_deref()) {
+    if let (true, Some(dc), Some(d)) = (M & DEPTH != 0, &be.depth, tile.depth.as_deref()) {
         if !depth_test(dc.compare, key, d[idx]) {
             stats.depth_failed += 1;
             return false;

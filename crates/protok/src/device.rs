@@ -348,15 +348,21 @@ impl Device {
         }
         let tiles = split_tiles(targets, grid);
         // The merge specialisation this draw runs (see `raster::merge_kind`).
-        use crate::raster::merge_kind::{DEPTH, FAST_RGBA8, STENCIL};
+        use crate::raster::merge_kind::{BLEND_RGBA8, DEPTH, FAST_RGBA8, STENCIL};
         let fast = be.targets.len() == 1
             && <FS::Output as crate::shader::FragmentOutput>::TARGETS >= 1
             && be.targets[0].format == crate::ColorFormat::Rgba8Unorm
             && be.targets[0].blend.is_none()
             && be.targets[0].mask == 15;
+        let blend_rgba8 = be.targets.len() == 1
+            && <FS::Output as crate::shader::FragmentOutput>::TARGETS >= 1
+            && be.targets[0].format == crate::ColorFormat::Rgba8Unorm
+            && be.targets[0].blend.is_some()
+            && be.targets[0].mask == 15;
         let kind = if be.depth.is_some() { DEPTH } else { 0 }
             | if be.stencil.is_some() { STENCIL } else { 0 }
-            | if fast { FAST_RGBA8 } else { 0 };
+            | if fast { FAST_RGBA8 } else { 0 }
+            | if blend_rgba8 { BLEND_RGBA8 } else { 0 };
         let stats = self.pool.install(|| match kind {
             0 => raster_tiles::<FS, 0>(fs, be, &chunks, tiles),
             1 => raster_tiles::<FS, 1>(fs, be, &chunks, tiles),
@@ -365,7 +371,11 @@ impl Device {
             4 => raster_tiles::<FS, 4>(fs, be, &chunks, tiles),
             5 => raster_tiles::<FS, 5>(fs, be, &chunks, tiles),
             6 => raster_tiles::<FS, 6>(fs, be, &chunks, tiles),
-            _ => raster_tiles::<FS, 7>(fs, be, &chunks, tiles),
+            7 => raster_tiles::<FS, 7>(fs, be, &chunks, tiles),
+            8 => raster_tiles::<FS, 8>(fs, be, &chunks, tiles),
+            9 => raster_tiles::<FS, 9>(fs, be, &chunks, tiles),
+            10 => raster_tiles::<FS, 10>(fs, be, &chunks, tiles),
+            _ => raster_tiles::<FS, 11>(fs, be, &chunks, tiles),
         });
         (rasterized, stats)
     }

@@ -28,8 +28,10 @@ pub(crate) mod merge_kind {
     pub const STENCIL: u8 = 2;
     /// One RGBA8 unorm target written without blending or masking: a direct 4-byte store.
     pub const FAST_RGBA8: u8 = 4;
+    /// One RGBA8 unorm target, blended, all channels written: decode and encode inline.
+    pub const BLEND_RGBA8: u8 = 8;
 }
-use merge_kind::{DEPTH, FAST_RGBA8, STENCIL};
+use merge_kind::{BLEND_RGBA8, DEPTH, FAST_RGBA8, STENCIL};
 
 /// Depth test state of a draw with a bound depth buffer.
 #[derive(Clone, Copy, Debug)]
@@ -374,6 +376,17 @@ fn shade_quad<FS: FragmentShader, const M: u8>(
         stats.fragments_written += 1;
         if M & FAST_RGBA8 != 0 {
             tile.colors[0][idx * 4..idx * 4 + 4].copy_from_slice(&unorm8x4(out.color(0)));
+            continue;
+        }
+        if M & BLEND_RGBA8 != 0 {
+            let tc = &be.targets[0];
+            if let Some(b) = &tc.blend {
+                let px = &mut tile.colors[0][idx * 4..idx * 4 + 4];
+                let dst = Vec4::new(px[0] as f32, px[1] as f32, px[2] as f32, px[3] as f32)
+                    * (1.0 / 255.0);
+                let src = out.color(0).clamp(Vec4::ZERO, Vec4::ONE);
+                px.copy_from_slice(&unorm8x4(blend(b, src, dst, tc.constant)));
+            }
             continue;
         }
         let n = FS::Output::TARGETS.min(be.targets.len());

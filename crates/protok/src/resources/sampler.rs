@@ -357,7 +357,7 @@ impl Sampler {
     /// Samples at an explicit λ (`textureLod`): λ <= 0 magnifies, otherwise the mip filter
     /// picks level `ceil(λ + 1/2) - 1` (nearest) or blends levels `floor(λ)` and
     /// `floor(λ) + 1` by `fract(λ)` (linear).
-    #[inline]
+    #[inline(always)]
     pub fn sample_level(&self, tex: &impl TexelSource, uv: Vec2, lambda: f32) -> Vec4 {
         self.with_levels(lambda, tex, |level, f| self.filter_2d(tex, level, uv, 0, f))
     }
@@ -392,10 +392,24 @@ impl Sampler {
                 let (u, v) = (u - 0.5, v - 0.5);
                 let (i0, j0) = (floor_i32(u), floor_i32(v));
                 let (a, b) = (fract(u), fract(v));
-                let t00 = texel(i0, j0);
-                let t10 = texel(i0 + 1, j0);
-                let t01 = texel(i0, j0 + 1);
-                let t11 = texel(i0 + 1, j0 + 1);
+                let [t00, t10, t01, t11] = match (
+                    self.wrap_u.texel(i0, w),
+                    self.wrap_u.texel(i0 + 1, w),
+                    self.wrap_v.texel(j0, h),
+                    self.wrap_v.texel(j0 + 1, h),
+                ) {
+                    (Some(x0), Some(x1), Some(y0), Some(y1)) => {
+                        tex.fetch_footprint(level, [x0, x1], [y0, y1], layer)
+                    }
+                    // Some tap reads the border.
+                    _ => [
+                        texel(i0, j0),
+                        texel(i0 + 1, j0),
+                        texel(i0, j0 + 1),
+                        texel(i0 + 1, j0 + 1),
+                    ],
+                };
+                // Two lerps along u, then one along v.
                 let top = t00 + (t10 - t00) * a;
                 let bottom = t01 + (t11 - t01) * a;
                 top + (bottom - top) * b

@@ -48,6 +48,17 @@ pub trait TexelSource: Sync {
     fn fetch_layer(&self, level: u32, x: u32, y: u32, _layer: u32) -> Vec4 {
         self.fetch(level, x, y)
     }
+    /// The four texels (xs[0], ys[0]), (xs[1], ys[0]), (xs[0], ys[1]), (xs[1], ys[1]) of a
+    /// bilinear footprint (one level and format lookup for all four where it pays).
+    #[inline(always)]
+    fn fetch_footprint(&self, level: u32, xs: [u32; 2], ys: [u32; 2], layer: u32) -> [Vec4; 4] {
+        [
+            self.fetch_layer(level, xs[0], ys[0], layer),
+            self.fetch_layer(level, xs[1], ys[0], layer),
+            self.fetch_layer(level, xs[0], ys[1], layer),
+            self.fetch_layer(level, xs[1], ys[1], layer),
+        ]
+    }
 }
 
 /// One mip level.
@@ -385,29 +396,52 @@ fn footprints(src: u32, dst: u32) -> Vec<Vec<(usize, f32)>> {
 }
 
 impl TexelSource for Texture {
+    #[inline(always)]
     fn levels(&self) -> u32 {
         self.levels.len() as u32
     }
-    #[inline]
+    #[inline(always)]
     fn level_size(&self, level: u32) -> (u32, u32) {
         let l = &self.levels[level as usize];
         (l.width, l.height)
     }
-    #[inline]
+    #[inline(always)]
     fn fetch(&self, level: u32, x: u32, y: u32) -> Vec4 {
         self.fetch_layer(level, x, y, 0)
     }
-    #[inline]
+    #[inline(always)]
     fn layers(&self, level: u32) -> u32 {
         self.levels[level as usize].depth
     }
-    #[inline]
+    #[inline(always)]
     fn fetch_layer(&self, level: u32, x: u32, y: u32, layer: u32) -> Vec4 {
         let l = &self.levels[level as usize];
         let bpp = self.format.bytes_per_pixel();
         let i = ((layer as usize * l.height as usize + y as usize) * l.width as usize + x as usize)
             * bpp;
         self.format.decode(&l.data[i..i + bpp])
+    }
+    #[inline(always)]
+    fn fetch_footprint(&self, level: u32, xs: [u32; 2], ys: [u32; 2], layer: u32) -> [Vec4; 4] {
+        let l = &self.levels[level as usize];
+        let w = l.width as usize;
+        let row = |y: u32| (layer as usize * l.height as usize + y as usize) * w;
+        let (r0, r1) = (row(ys[0]), row(ys[1]));
+        let idx = [
+            r0 + xs[0] as usize,
+            r0 + xs[1] as usize,
+            r1 + xs[0] as usize,
+            r1 + xs[1] as usize,
+        ];
+        if self.format == ColorFormat::Rgba8Unorm {
+            // The common case without a format dispatch per texel.
+            return idx.map(|i| {
+                let p = &l.data[i * 4..i * 4 + 4];
+                Vec4::new(p[0] as f32, p[1] as f32, p[2] as f32, p[3] as f32) * (1.0 / 255.0)
+            });
+        }
+        let bpp = self.format.bytes_per_pixel();
+        idx.map(|i| self.format.decode(&l.data[i * bpp..i * bpp + bpp]))
     }
 }
 

@@ -7,6 +7,11 @@ use protok_cli::trace::Trace;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+// Frames allocate and free large buffers (vertex caches, bins); mimalloc keeps the pages
+// mapped between draws instead of returning them to the system and faulting them in again.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 #[derive(Parser)]
 #[command(
     name = "protok",

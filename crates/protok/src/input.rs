@@ -161,6 +161,14 @@ pub fn assemble<V>(draw: &Draw<V>, topology: Topology, restart: bool) -> Result<
     // The stream of vertex ids, split at restarts.
     let mut segment: Vec<u32> = Vec::new();
     let flush = |seg: &mut Vec<u32>, out: &mut Assembled| {
+        if out.ids.is_empty() && is_list(topology) {
+            // A list's ids are its stream: move it instead of copying (the common case of a
+            // whole mesh without restarts).
+            let n = seg.len() / stride * stride;
+            seg.truncate(n);
+            out.ids = std::mem::take(seg);
+            return;
+        }
         emit(topology, seg, &mut out.ids);
         seg.clear();
     };
@@ -235,6 +243,18 @@ pub fn assemble<V>(draw: &Draw<V>, topology: Topology, restart: bool) -> Result<
         out.min_id = 0;
     }
     Ok(out)
+}
+
+/// Whether a topology's primitives are consecutive, disjoint groups of its vertex stream.
+fn is_list(t: Topology) -> bool {
+    matches!(
+        t,
+        Topology::PointList
+            | Topology::LineList
+            | Topology::TriangleList
+            | Topology::LineListWithAdjacency
+            | Topology::TriangleListWithAdjacency
+    )
 }
 
 /// Appends the primitives of one restart-free segment.

@@ -305,7 +305,8 @@ impl Device {
                 .par_iter()
                 .map(|&s| {
                     let e = (s + CHUNK_PRIMS).min(range.end);
-                    let mut prims: Vec<RasterPrim<FS::Varyings>> = Vec::new();
+                    let mut prims: Vec<RasterPrim<FS::Varyings>> =
+                        Vec::with_capacity((e - s) + (e - s) / 4);
                     let mut poly: Vec<ClipVertex<FS::Varyings>> = Vec::new();
                     let mut win: Vec<WindowVertex<FS::Varyings>> = Vec::new();
                     for p in s..e {
@@ -317,10 +318,16 @@ impl Device {
                         let prim_id = k as u32;
                         match kind {
                             PrimitiveKind::Triangle => {
-                                planes.clip_triangle([v(0), v(1), v(2)], &mut poly);
-                                if poly.len() >= 3 {
-                                    win.clear();
+                                let (a, b, c) = (v(0), v(1), v(2));
+                                win.clear();
+                                if a.outcode | b.outcode | c.outcode == 0 {
+                                    // Trivially inside every plane: no copy, no clipping.
+                                    win.extend([a, b, c].into_iter().map(|c| setup.to_window(c)));
+                                } else {
+                                    planes.clip_triangle([a, b, c], &mut poly);
                                     win.extend(poly.iter().map(|c| setup.to_window(c)));
+                                }
+                                if win.len() >= 3 {
                                     setup.polygon(&win, prim_id, &mut prims);
                                 }
                             }

@@ -340,6 +340,43 @@ fn time_frames(
     (total, passes)
 }
 
+/// Times a one-draw workload: every frame clears the targets and draws once.
+#[allow(clippy::too_many_arguments)]
+fn one_draw<VS, FS>(
+    device: &Device,
+    opts: &BenchOptions,
+    color: &mut ColorTarget,
+    depth: Option<&mut DepthStencilTarget>,
+    pipeline: &Pipeline,
+    vs: &VS,
+    fs: &FS,
+    draw: &Draw<VS::Vertex>,
+) -> Result<Vec<f64>, protok::Error>
+where
+    VS: VertexShader,
+    FS: FragmentShader<Varyings = VS::Varyings>,
+{
+    let mut failure = None;
+    let mut depth = depth;
+    let (times, _) = time_frames(opts, || {
+        let t0 = Instant::now();
+        color.clear(Vec4::new(0.0, 0.0, 0.0, 1.0));
+        let mut targets = RenderTargets::new().color(color);
+        if let Some(d) = depth.as_deref_mut() {
+            d.clear_depth(1.0);
+            targets = targets.depth(d);
+        }
+        if let Err(e) = device.draw(&mut targets, pipeline, vs, fs, draw) {
+            failure.get_or_insert(e);
+        }
+        vec![ms_since(t0)]
+    });
+    match failure {
+        Some(e) => Err(e),
+        None => Ok(times),
+    }
+}
+
 fn ms_since(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1000.0
 }
@@ -386,43 +423,37 @@ pub fn run(name: &str, device: &Device, opts: &BenchOptions) -> Result<BenchResu
             let mut p = gl_pipeline();
             p.depth_stencil = DepthStencilState::LESS_WRITE;
             let fs = ConstFs(Vec4::new(1.0, 0.5, 0.25, 1.0));
-            let (t, ps) = time_frames(opts, || {
-                let t0 = Instant::now();
-                clear(&mut color, &mut depth);
-                let r = device.draw(
-                    &mut RenderTargets::new().color(&mut color).depth(&mut depth),
-                    &p,
-                    &ConstVs,
-                    &fs,
-                    &Draw::new(&v).indexed(Indices::U32(&idx)),
-                );
-                if let Err(e) = r {
-                    failure.get_or_insert(err(e));
-                }
-                vec![ms_since(t0)]
-            });
-            (t, ps, 16, Some(16_588_800))
+            let draw = Draw::new(&v).indexed(Indices::U32(&idx));
+            let t = one_draw(
+                device,
+                opts,
+                &mut color,
+                Some(&mut depth),
+                &p,
+                &ConstVs,
+                &fs,
+                &draw,
+            )
+            .map_err(err)?;
+            (t, Vec::new(), 16, Some(16_588_800))
         }
         "tris" => {
             let (v, idx) = grid(708);
             let mut p = gl_pipeline();
             p.depth_stencil = DepthStencilState::LESS_WRITE;
-            let (t, ps) = time_frames(opts, || {
-                let t0 = Instant::now();
-                clear(&mut color, &mut depth);
-                let r = device.draw(
-                    &mut RenderTargets::new().color(&mut color).depth(&mut depth),
-                    &p,
-                    &PassThrough,
-                    &InterpFs,
-                    &Draw::new(&v).indexed(Indices::U32(&idx)),
-                );
-                if let Err(e) = r {
-                    failure.get_or_insert(err(e));
-                }
-                vec![ms_since(t0)]
-            });
-            (t, ps, (idx.len() / 3) as u64, None)
+            let draw = Draw::new(&v).indexed(Indices::U32(&idx));
+            let t = one_draw(
+                device,
+                opts,
+                &mut color,
+                Some(&mut depth),
+                &p,
+                &PassThrough,
+                &InterpFs,
+                &draw,
+            )
+            .map_err(err)?;
+            (t, Vec::new(), (idx.len() / 3) as u64, None)
         }
         "phong_tex" => {
             let (v, idx) = sphere(256, 512);
@@ -442,22 +473,19 @@ pub fn run(name: &str, device: &Device, opts: &BenchOptions) -> Result<BenchResu
             let mut p = gl_pipeline();
             p.depth_stencil = DepthStencilState::LESS_WRITE;
             p.raster.cull = CullMode::Back;
-            let (t, ps) = time_frames(opts, || {
-                let t0 = Instant::now();
-                clear(&mut color, &mut depth);
-                let r = device.draw(
-                    &mut RenderTargets::new().color(&mut color).depth(&mut depth),
-                    &p,
-                    &vs,
-                    &fs,
-                    &Draw::new(&v).indexed(Indices::U32(&idx)),
-                );
-                if let Err(e) = r {
-                    failure.get_or_insert(err(e));
-                }
-                vec![ms_since(t0)]
-            });
-            (t, ps, (idx.len() / 3) as u64, None)
+            let draw = Draw::new(&v).indexed(Indices::U32(&idx));
+            let t = one_draw(
+                device,
+                opts,
+                &mut color,
+                Some(&mut depth),
+                &p,
+                &vs,
+                &fs,
+                &draw,
+            )
+            .map_err(err)?;
+            (t, Vec::new(), (idx.len() / 3) as u64, None)
         }
         "shadow" => {
             let (sv, sidx) = sphere(256, 512);
@@ -539,22 +567,19 @@ pub fn run(name: &str, device: &Device, opts: &BenchOptions) -> Result<BenchResu
             let (v, idx) = quad_layers(&[0.0; 8], &colors);
             let mut p = gl_pipeline();
             p.targets[0].blend = Some(BlendState::ALPHA);
-            let (t, ps) = time_frames(opts, || {
-                let t0 = Instant::now();
-                clear(&mut color, &mut depth);
-                let r = device.draw(
-                    &mut RenderTargets::new().color(&mut color).depth(&mut depth),
-                    &p,
-                    &FlatVs,
-                    &FlatFs,
-                    &Draw::new(&v).indexed(Indices::U32(&idx)),
-                );
-                if let Err(e) = r {
-                    failure.get_or_insert(err(e));
-                }
-                vec![ms_since(t0)]
-            });
-            (t, ps, 16, Some(16_588_800))
+            let draw = Draw::new(&v).indexed(Indices::U32(&idx));
+            let t = one_draw(
+                device,
+                opts,
+                &mut color,
+                Some(&mut depth),
+                &p,
+                &FlatVs,
+                &FlatFs,
+                &draw,
+            )
+            .map_err(err)?;
+            (t, Vec::new(), 16, Some(16_588_800))
         }
         "tex_bilinear" | "tex_trilinear" => {
             // A full-screen quad sampling the 1024² checker at 1.6 texels per pixel along x
@@ -582,23 +607,11 @@ pub fn run(name: &str, device: &Device, opts: &BenchOptions) -> Result<BenchResu
             };
             let fs = TextureOnly { tex: &tex, sampler };
             let p = gl_pipeline();
-            let (t, ps) = time_frames(opts, || {
-                let t0 = Instant::now();
-                clear(&mut color, &mut depth);
-                let r = device.draw(
-                    &mut RenderTargets::new().color(&mut color),
-                    &p,
-                    &PassThrough,
-                    &fs,
-                    &Draw::new(&quad).indexed(Indices::U32(&idx)),
-                );
-                if let Err(e) = r {
-                    failure.get_or_insert(err(e));
-                }
-                vec![ms_since(t0)]
-            });
+            let draw = Draw::new(&quad).indexed(Indices::U32(&idx));
+            let t = one_draw(device, opts, &mut color, None, &p, &PassThrough, &fs, &draw)
+                .map_err(err)?;
             samples = Some(WIDTH as u64 * HEIGHT as u64);
-            (t, ps, 2, None)
+            (t, Vec::new(), 2, None)
         }
         other => {
             return Err(format!(

@@ -85,7 +85,8 @@ enum Command {
         #[arg(long, default_value_t = 0)]
         threads: usize,
     },
-    /// Run the benchmark workloads (fill, tris, phong_tex, shadow, blend) and report times.
+    /// Run the benchmark workloads (fill, tris, phong_tex, shadow, blend, tex_bilinear,
+    /// tex_trilinear) and report times.
     Bench {
         /// Run only this workload (repeatable).
         #[arg(long = "workload", value_name = "NAME")]

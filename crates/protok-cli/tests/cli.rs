@@ -545,3 +545,103 @@ fn malformed_gltf_is_an_error_not_a_panic() {
     let e = fails(&["render", &p, "--size", "8x8", "--out", &dir.s("x.png")]);
     assert!(e.contains(&p), "{e}");
 }
+
+#[test]
+fn inspect_writes_every_pass_and_a_summary_of_them() {
+    let dir = TempDir::new("inspect");
+    let out = protok(&["inspect", "alpha", "--size", "64x36", "--out", &dir.s("i")]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let sub = dir.path("i");
+    let files = files_in(&sub);
+    for name in [
+        "final.png",
+        "depth.png",
+        "normals.png",
+        "albedo.png",
+        "overdraw.png",
+        "mip_level.png",
+        "quad_utilisation.png",
+        "wireframe.png",
+        "summary.json",
+    ] {
+        assert!(
+            files.contains(&name.to_string()),
+            "{name} missing from {files:?}"
+        );
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(sub.join("summary.json")).unwrap()).unwrap();
+    let passes = summary["passes"].as_array().unwrap();
+    let names: Vec<&str> = passes.iter().map(|p| p["name"].as_str().unwrap()).collect();
+    assert_eq!(
+        names,
+        [
+            "forward",
+            "depth",
+            "normals",
+            "albedo",
+            "overdraw",
+            "mip_level",
+            "quad_utilisation",
+            "wireframe"
+        ]
+    );
+    let forward = &passes[0];
+    // The alpha scene: a floor and three quads, one alpha-tested (MASK discards fragments).
+    assert_eq!(forward["draws"], 4);
+    assert!(forward["fragments_shaded"].as_u64().unwrap() > 0);
+    assert!(forward["fragments_discarded"].as_u64().unwrap() > 0);
+    assert!(
+        forward["fragments_written"].as_u64().unwrap()
+            + forward["fragments_discarded"].as_u64().unwrap()
+            <= forward["fragments_shaded"].as_u64().unwrap()
+    );
+    // Overdraw runs without the depth test, so nothing fails it.
+    assert_eq!(passes[4]["depth_failed"], 0);
+}
+
+/// The names in a folder, sorted.
+fn files_in(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn gallery_writes_every_scene_and_an_index() {
+    let dir = TempDir::new("gallery");
+    let out = protok(&["gallery", "--size", "48x27", "--out", &dir.s("g")]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let g = dir.path("g");
+    let files = files_in(&g);
+    let html = std::fs::read_to_string(g.join("index.html")).unwrap();
+    for scene in [
+        "shapes",
+        "teapot",
+        "materials",
+        "bricks",
+        "terrain",
+        "alpha",
+        "lights",
+    ] {
+        let png = format!("{scene}.png");
+        assert!(files.contains(&png), "{png} missing");
+        assert!(
+            html.contains(&format!("src=\"{png}\"")),
+            "index.html lacks {png}"
+        );
+    }
+    assert!(html.contains("ms per frame"));
+    assert!(!files.iter().any(|f| f.contains(".partial")), "{files:?}");
+}

@@ -13,17 +13,29 @@ use glam::Vec4;
 /// Pixels of guard band around the viewport before x/y are clipped.
 pub const GUARD_BAND_PIXELS: f32 = 8192.0;
 
-/// A vertex after the pre-raster stages, in clip space.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct ClipVertex<V> {
+/// A vertex after the pre-raster stages, in clip space, with `D` user clip distances (0 when
+/// the draw uses none, so the vertex cache stays small).
+#[derive(Clone, Copy, Debug)]
+pub struct ClipVertex<V, const D: usize = MAX_CLIP_DISTANCES> {
     /// Clip-space position.
     pub pos: Vec4,
     /// Varyings.
     pub var: V,
     /// User clip distances.
-    pub dist: [f32; MAX_CLIP_DISTANCES],
+    pub dist: [f32; D],
     /// One bit per plane the vertex is outside of (see [`ClipPlanes`]).
     pub outcode: u16,
+}
+
+impl<V: Default, const D: usize> Default for ClipVertex<V, D> {
+    fn default() -> Self {
+        ClipVertex {
+            pos: Vec4::ZERO,
+            var: V::default(),
+            dist: [0.0; D],
+            outcode: 0,
+        }
+    }
 }
 
 /// The planes of one draw, as signed distances (inside >= 0).
@@ -58,7 +70,7 @@ impl ClipPlanes {
     /// Signed distance of a vertex to plane `i` (inside >= 0), in f64 so that even huge
     /// finite coordinates are cut at the right place.
     #[inline(always)]
-    fn distance<V>(&self, i: usize, v: &ClipVertex<V>) -> f64 {
+    fn distance<V, const D: usize>(&self, i: usize, v: &ClipVertex<V, D>) -> f64 {
         let p = v.pos.as_dvec4();
         match i {
             0 => match self.depth {
@@ -71,19 +83,19 @@ impl ClipPlanes {
             4 => self.guard_x as f64 * p.w + p.x,
             5 => self.guard_y as f64 * p.w - p.y,
             6 => self.guard_y as f64 * p.w + p.y,
-            u => v.dist[u - PLANES_FIXED] as f64,
+            u => v.dist.get(u - PLANES_FIXED).map_or(0.0, |&d| d as f64),
         }
     }
 
     /// Computes the outcode of a vertex. A vertex with a non-finite position gets all bits,
     /// so every primitive using it is rejected (documented robust behaviour).
     #[inline]
-    pub fn outcode<V>(&self, v: &ClipVertex<V>) -> u16 {
+    pub fn outcode<V, const D: usize>(&self, v: &ClipVertex<V, D>) -> u16 {
         if !v.pos.is_finite() {
             return u16::MAX;
         }
         let mut code = 0u16;
-        let n = PLANES_FIXED + self.user as usize;
+        let n = PLANES_FIXED + (self.user as usize).min(D);
         for i in 0..n {
             if !self.clip_depth && (i == 0 || i == 1) {
                 continue;
@@ -98,10 +110,10 @@ impl ClipPlanes {
     }
 
     /// Clips a triangle. Returns the clipped polygon (empty when rejected). `out` is reused.
-    pub fn clip_triangle<V: Varyings>(
+    pub fn clip_triangle<V: Varyings, const D: usize>(
         &self,
-        tri: [&ClipVertex<V>; 3],
-        out: &mut Vec<ClipVertex<V>>,
+        tri: [&ClipVertex<V, D>; 3],
+        out: &mut Vec<ClipVertex<V, D>>,
     ) {
         out.clear();
         let any = tri[0].outcode | tri[1].outcode | tri[2].outcode;
@@ -114,7 +126,7 @@ impl ClipPlanes {
         if any == 0 {
             return;
         }
-        let mut tmp: Vec<ClipVertex<V>> = Vec::with_capacity(out.len() + 8);
+        let mut tmp: Vec<ClipVertex<V, D>> = Vec::with_capacity(out.len() + 8);
         for plane in 0..16 {
             if any & (1 << plane) == 0 {
                 continue;
@@ -155,11 +167,11 @@ impl ClipPlanes {
     }
 
     /// Clips a line segment; `None` when it is entirely outside.
-    pub fn clip_line<V: Varyings>(
+    pub fn clip_line<V: Varyings, const D: usize>(
         &self,
-        a: &ClipVertex<V>,
-        b: &ClipVertex<V>,
-    ) -> Option<(ClipVertex<V>, ClipVertex<V>)> {
+        a: &ClipVertex<V, D>,
+        b: &ClipVertex<V, D>,
+    ) -> Option<(ClipVertex<V, D>, ClipVertex<V, D>)> {
         if a.outcode & b.outcode != 0 || a.outcode == u16::MAX || b.outcode == u16::MAX {
             return None;
         }
@@ -202,7 +214,7 @@ impl ClipPlanes {
 
     /// Puts a vertex cut by `plane` exactly on it: with huge coordinates the cut's parameter
     /// loses the plane's offset to rounding, but the plane equation itself is exact.
-    fn snap_to_plane<V>(&self, plane: usize, v: &mut ClipVertex<V>) {
+    fn snap_to_plane<V, const D: usize>(&self, plane: usize, v: &mut ClipVertex<V, D>) {
         let p = &mut v.pos;
         match plane {
             0 => {
@@ -217,12 +229,16 @@ impl ClipPlanes {
             4 => p.x = -self.guard_x * p.w,
             5 => p.y = self.guard_y * p.w,
             6 => p.y = -self.guard_y * p.w,
-            u => v.dist[u - PLANES_FIXED] = 0.0,
+            u => {
+                if let Some(d) = v.dist.get_mut(u - PLANES_FIXED) {
+                    *d = 0.0;
+                }
+            }
         }
     }
 
     /// Whether a point survives clipping (points are discarded whole, not clipped).
-    pub fn keeps_point<V>(&self, v: &ClipVertex<V>) -> bool {
+    pub fn keeps_point<V, const D: usize>(&self, v: &ClipVertex<V, D>) -> bool {
         // A point is kept when its vertex is inside the view volume in x and y (not just the
         // guard band), as in Vulkan.
         if v.outcode != 0 {
@@ -237,19 +253,23 @@ impl ClipPlanes {
 }
 
 #[inline]
-fn intersect<V: Varyings>(
-    inside: &ClipVertex<V>,
-    outside: &ClipVertex<V>,
+fn intersect<V: Varyings, const D: usize>(
+    inside: &ClipVertex<V, D>,
+    outside: &ClipVertex<V, D>,
     d_in: f64,
     d_out: f64,
-) -> ClipVertex<V> {
+) -> ClipVertex<V, D> {
     let t = d_in / (d_in - d_out);
     lerp_vertex(inside, outside, t)
 }
 
 /// The vertex at clip-space parameter `t` of the segment a-b, computed in f64.
 #[inline]
-fn lerp_vertex<V: Varyings>(a: &ClipVertex<V>, b: &ClipVertex<V>, t: f64) -> ClipVertex<V> {
+fn lerp_vertex<V: Varyings, const D: usize>(
+    a: &ClipVertex<V, D>,
+    b: &ClipVertex<V, D>,
+    t: f64,
+) -> ClipVertex<V, D> {
     let (pa, pb) = (a.pos.as_dvec4(), b.pos.as_dvec4());
     let p = pa + (pb - pa) * t;
     // The same point's parameter along the projected (screen-space) segment:

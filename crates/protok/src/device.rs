@@ -9,7 +9,7 @@
 use crate::clip::{ClipPlanes, ClipVertex};
 use crate::error::{Error, Result};
 use crate::input::{assemble, main_vertices, Draw};
-use crate::pipeline::{Pipeline, PrimitiveKind, Viewport, MAX_COLOR_TARGETS};
+use crate::pipeline::{Pipeline, PrimitiveKind, Viewport, MAX_CLIP_DISTANCES, MAX_COLOR_TARGETS};
 use crate::raster::{
     rasterize, tile_origin, BackEnd, DepthCtx, RasterStats, TargetCtx, TileTargets,
 };
@@ -231,8 +231,69 @@ impl Device {
         let setup =
             SetupState::new(&vp, rect, raster, depth_format).with_framebuffer_height(grid.height);
         let be = back_end::<FS>(targets, pipeline, &vp);
+        // Shaded vertices carry clip distances only when the draw uses them (smaller
+        // vertices for the common case: less memory traffic in the front end).
+        if raster.clip_distances > 0 {
+            self.run_instances::<VS, FS, MAX_CLIP_DISTANCES>(
+                targets,
+                pipeline,
+                vs,
+                fs,
+                draw,
+                &asm,
+                used.as_deref(),
+                span,
+                &planes,
+                &setup,
+                &be,
+                &grid,
+                &mut stats,
+            );
+        } else {
+            self.run_instances::<VS, FS, 0>(
+                targets,
+                pipeline,
+                vs,
+                fs,
+                draw,
+                &asm,
+                used.as_deref(),
+                span,
+                &planes,
+                &setup,
+                &be,
+                &grid,
+                &mut stats,
+            );
+        }
+        Ok(stats)
+    }
+
+    /// The vertex stage and the batches of every instance group of a draw; `D` is the number
+    /// of clip distances the shaded vertices keep.
+    #[allow(clippy::too_many_arguments)]
+    fn run_instances<VS, FS, const D: usize>(
+        &self,
+        targets: &mut RenderTargets,
+        pipeline: &Pipeline,
+        vs: &VS,
+        fs: &FS,
+        draw: &Draw<VS::Vertex>,
+        asm: &crate::input::Assembled,
+        used: Option<&[bool]>,
+        span: usize,
+        planes: &ClipPlanes,
+        setup: &SetupState,
+        be: &BackEnd,
+        grid: &TileGrid,
+        stats: &mut DrawStats,
+    ) where
+        VS: VertexShader,
+        FS: FragmentShader<Varyings = VS::Varyings>,
+    {
+        let nprims = asm.len();
         let group = (VERTEX_BUDGET / span).max(1) as u32;
-        let mut shaded: Vec<ClipVertex<VS::Varyings>> = Vec::new();
+        let mut shaded: Vec<ClipVertex<VS::Varyings, D>> = Vec::new();
         let mut inst = 0u32;
         while inst < draw.instance_count {
             let n_inst = group.min(draw.instance_count - inst);
@@ -242,10 +303,10 @@ impl Device {
                     draw.vertices,
                     asm.min_id,
                     span,
-                    used.as_deref(),
+                    used,
                     draw.first_instance.wrapping_add(inst),
                     n_inst,
-                    &planes,
+                    planes,
                     &mut shaded,
                 )
             });
@@ -255,15 +316,15 @@ impl Device {
                 let mut start = 0;
                 while start < total {
                     let end = (start + BATCH_PRIMS).min(total);
-                    let (n, rs) = self.run_batch(
+                    let (n, rs) = self.run_batch::<FS, D>(
                         targets,
-                        &grid,
-                        &be,
-                        &setup,
-                        &planes,
+                        grid,
+                        be,
+                        setup,
+                        planes,
                         pipeline,
                         fs,
-                        &asm,
+                        asm,
                         &shaded,
                         span,
                         start..end,
@@ -275,12 +336,11 @@ impl Device {
             }
             inst += n_inst;
         }
-        Ok(stats)
     }
 
     /// Front end then back end for primitives `range` of the current instance group.
     #[allow(clippy::too_many_arguments)]
-    fn run_batch<FS: FragmentShader>(
+    fn run_batch<FS: FragmentShader, const D: usize>(
         &self,
         targets: &mut RenderTargets,
         grid: &TileGrid,
@@ -290,7 +350,7 @@ impl Device {
         pipeline: &Pipeline,
         fs: &FS,
         asm: &crate::input::Assembled,
-        shaded: &[ClipVertex<FS::Varyings>],
+        shaded: &[ClipVertex<FS::Varyings, D>],
         span: usize,
         range: std::ops::Range<usize>,
     ) -> (u64, RasterStats) {
@@ -307,7 +367,7 @@ impl Device {
                     let e = (s + CHUNK_PRIMS).min(range.end);
                     let mut prims: Vec<RasterPrim<FS::Varyings>> =
                         Vec::with_capacity((e - s) + (e - s) / 4);
-                    let mut poly: Vec<ClipVertex<FS::Varyings>> = Vec::new();
+                    let mut poly: Vec<ClipVertex<FS::Varyings, D>> = Vec::new();
                     let mut win: Vec<WindowVertex<FS::Varyings>> = Vec::new();
                     for p in s..e {
                         let inst = p / nprims;

@@ -190,7 +190,7 @@ impl SetupState {
 
     /// Perspective divide and viewport transform (y grows down the image).
     #[inline]
-    pub fn to_window<V: Copy>(&self, v: &ClipVertex<V>) -> WindowVertex<V> {
+    pub fn to_window<V: Copy, const D: usize>(&self, v: &ClipVertex<V, D>) -> WindowVertex<V> {
         let iw = 1.0 / v.pos.w;
         let xn = v.pos.x * iw;
         let yn = v.pos.y * iw;

@@ -11,7 +11,7 @@ use rayon::prelude::*;
 /// `None`) for `instances` consecutive instances starting at instance id `first_instance`.
 /// The result holds `instances * span` vertices, instance-major.
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn shade_vertices<VS: VertexShader>(
+pub(crate) fn shade_vertices<VS: VertexShader, const D: usize>(
     vs: &VS,
     vertices: &[VS::Vertex],
     min_id: u32,
@@ -20,7 +20,7 @@ pub(crate) fn shade_vertices<VS: VertexShader>(
     first_instance: u32,
     instances: u32,
     planes: &ClipPlanes,
-    out: &mut Vec<ClipVertex<VS::Varyings>>,
+    out: &mut Vec<ClipVertex<VS::Varyings, D>>,
 ) -> u64 {
     out.clear();
     out.resize(span * instances as usize, ClipVertex::default());
@@ -49,7 +49,7 @@ pub(crate) fn shade_vertices<VS: VertexShader>(
                 *slot = ClipVertex {
                     pos: o.position,
                     var: o.varyings,
-                    dist: o.clip_distances,
+                    dist: std::array::from_fn(|i| o.clip_distances[i]),
                     outcode: 0,
                 };
                 slot.outcode = planes.outcode(slot);

@@ -5,7 +5,8 @@
 //! llvmpipe's: clip z in [-w, w] (window z = 0.5 z_ndc + 0.5), an RGBA8 colour target and a
 //! 24-bit depth buffer, front faces counter-clockwise.
 use crate::programs::{
-    bench_checker, to_f32, ColorUv, ColorVertex, MeshVertex, PassThrough, PhongFs, PhongVs,
+    bench_checker, to_f32, ColorTimesTexture, ColorVertex, MeshVertex, PassThrough, PhongFs,
+    PhongVs,
 };
 use protok::glam::{DMat4, DVec3, Mat4, Vec2, Vec3, Vec4};
 use protok::{
@@ -182,32 +183,6 @@ impl FragmentShader for ConstFs {
     #[inline(always)]
     fn shade(&self, _: &Fragment<()>) -> Option<Vec4> {
         Some(self.0)
-    }
-}
-
-/// `texture(tex, uv)` and nothing else.
-struct TextureOnly<'a> {
-    tex: &'a Texture,
-    sampler: Sampler,
-}
-impl FragmentShader for TextureOnly<'_> {
-    type Varyings = ColorUv;
-    type Output = Vec4;
-    const MAY_DISCARD: bool = false;
-    #[inline(always)]
-    fn shade(&self, f: &Fragment<ColorUv>) -> Option<Vec4> {
-        Some(f.texture(&self.sampler, self.tex, |v| v.uv))
-    }
-}
-
-struct InterpFs;
-impl FragmentShader for InterpFs {
-    type Varyings = ColorUv;
-    type Output = Vec4;
-    const MAY_DISCARD: bool = false;
-    #[inline(always)]
-    fn shade(&self, f: &Fragment<ColorUv>) -> Option<Vec4> {
-        Some(f.varyings().color)
     }
 }
 
@@ -449,7 +424,7 @@ pub fn run(name: &str, device: &Device, opts: &BenchOptions) -> Result<BenchResu
                 Some(&mut depth),
                 &p,
                 &PassThrough,
-                &InterpFs,
+                &ColorTimesTexture { texture: None },
                 &draw,
             )
             .map_err(err)?;
@@ -605,7 +580,10 @@ pub fn run(name: &str, device: &Device, opts: &BenchOptions) -> Result<BenchResu
             } else {
                 Sampler::TRILINEAR
             };
-            let fs = TextureOnly { tex: &tex, sampler };
+            // Vertex colour 1: `colour * texture` is the texture.
+            let fs = ColorTimesTexture {
+                texture: Some((&tex, sampler)),
+            };
             let p = gl_pipeline();
             let draw = Draw::new(&quad).indexed(Indices::U32(&idx));
             let t = one_draw(device, opts, &mut color, None, &p, &PassThrough, &fs, &draw)

@@ -3,7 +3,7 @@
 //!
 //! Stage: application tooling (`protok inspect`, the gallery, the viewer). Each view is a pass
 //! of the scene through the pipeline with a program that shows one quantity.
-use crate::render::{std_vertices, StdVaryings, StdVs};
+use crate::render::{material_pipeline, std_vertices, StdVaryings, StdVs};
 use crate::scene::{Camera, Scene};
 use crate::Error;
 use protok::glam::{Vec3, Vec4};
@@ -136,13 +136,12 @@ pub fn render_view(
             .materials
             .get(inst.material)
             .unwrap_or(&default_material);
+        // The material's own state (culling), opaque: debug views show every surface.
         let mut p = Pipeline {
             depth_stencil: DepthStencilState::LESS_WRITE,
-            ..Pipeline::default()
+            ..material_pipeline(material)
         };
-        if !material.double_sided {
-            p.raster.cull = CullMode::Back;
-        }
+        p.targets[0].blend = None;
         match view {
             DebugView::Overdraw => {
                 p.depth_stencil = DepthStencilState::default();
@@ -152,11 +151,7 @@ pub fn render_view(
             DebugView::Wireframe => p.raster.polygon_mode = PolygonMode::Line,
             _ => {}
         }
-        let vs = StdVs {
-            world: inst.world,
-            normal_matrix: inst.normal_matrix(),
-            view_projection: vp,
-        };
+        let vs = StdVs::for_instance(inst, vp);
         let verts = std_vertices(&inst.mesh);
         let draw = Draw::new(&verts).indexed(Indices::U32(&inst.mesh.indices));
         let s = if view == DebugView::Depth {

@@ -80,6 +80,39 @@ impl VertexShader for StdVs {
     }
 }
 
+impl StdVs {
+    /// The program for one instance drawn with `view_projection`.
+    pub fn for_instance(inst: &Instance, view_projection: Mat4) -> StdVs {
+        StdVs {
+            world: inst.world,
+            normal_matrix: inst.normal_matrix(),
+            view_projection,
+        }
+    }
+}
+
+/// The pipeline state a material is drawn with: depth test `LESS` with writes, back faces
+/// culled unless double-sided, and for BLEND the "over" operator without depth writes.
+pub fn material_pipeline(material: &Material) -> Pipeline {
+    let mut p = Pipeline {
+        depth_stencil: DepthStencilState::LESS_WRITE,
+        ..Pipeline::default()
+    };
+    if !material.double_sided {
+        p.raster.cull = CullMode::Back;
+    }
+    if material.alpha_mode == AlphaMode::Blend {
+        // Colour: over; alpha: ONE, ONE_MINUS_SRC_ALPHA, so coverage accumulates and an
+        // opaque background stays opaque.
+        p.targets[0].blend = Some(BlendState {
+            color: BlendState::ALPHA.color,
+            alpha: BlendState::PREMULTIPLIED.alpha,
+        });
+        p.depth_stencil.depth_write = false;
+    }
+    p
+}
+
 /// A light as the fragment program sees it.
 #[derive(Clone, Copy, Debug)]
 pub struct ShadingLight {
@@ -324,27 +357,8 @@ pub fn render(
             .materials
             .get(inst.material)
             .unwrap_or(&default_material);
-        let mut p = Pipeline {
-            depth_stencil: DepthStencilState::LESS_WRITE,
-            ..Pipeline::default()
-        };
-        if !material.double_sided {
-            p.raster.cull = CullMode::Back;
-        }
-        if material.alpha_mode == AlphaMode::Blend {
-            // Colour: over; alpha: ONE, ONE_MINUS_SRC_ALPHA, so coverage accumulates and an
-            // opaque background stays opaque.
-            p.targets[0].blend = Some(BlendState {
-                color: BlendState::ALPHA.color,
-                alpha: BlendState::PREMULTIPLIED.alpha,
-            });
-            p.depth_stencil.depth_write = false;
-        }
-        let vs = StdVs {
-            world: inst.world,
-            normal_matrix: inst.normal_matrix(),
-            view_projection: vp,
-        };
+        let p = material_pipeline(material);
+        let vs = StdVs::for_instance(inst, vp);
         let fs = StdFs {
             material,
             lights: &lights,

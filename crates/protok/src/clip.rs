@@ -48,9 +48,7 @@ pub struct ClipPlanes {
     user: u8,
 }
 
-const NEAR: u16 = 1 << 0;
-const FAR: u16 = 1 << 1;
-const W_POS: u16 = 1 << 2;
+// Outcode bits: 0 near, 1 far, 2 w > 0, 3..=6 guard band +x, -x, +y, -y, 7.. user planes.
 const PLANES_FIXED: usize = 7;
 /// Smallest w kept: the eye plane itself is never reached.
 const W_EPSILON: f32 = 1e-7;
@@ -247,9 +245,6 @@ impl ClipPlanes {
         let p = v.pos;
         p.x.abs() <= p.w && p.y.abs() <= p.w
     }
-
-    /// Bits of the planes near and far (for tests).
-    pub const DEPTH_BITS: u16 = NEAR | FAR | W_POS;
 }
 
 #[inline]

@@ -416,16 +416,13 @@ impl Device {
         let tiles = split_tiles(targets, grid);
         // The merge specialisation this draw runs (see `raster::merge_kind`).
         use crate::raster::merge_kind::{BLEND_RGBA8, DEPTH, FAST_RGBA8, STENCIL};
-        let fast = be.targets.len() == 1
+        // One RGBA8 target, written in full by the shader: the inline colour paths apply.
+        let single_rgba8 = be.targets.len() == 1
             && <FS::Output as crate::shader::FragmentOutput>::TARGETS >= 1
             && be.targets[0].format == crate::ColorFormat::Rgba8Unorm
-            && be.targets[0].blend.is_none()
             && be.targets[0].mask == 15;
-        let blend_rgba8 = be.targets.len() == 1
-            && <FS::Output as crate::shader::FragmentOutput>::TARGETS >= 1
-            && be.targets[0].format == crate::ColorFormat::Rgba8Unorm
-            && be.targets[0].blend.is_some()
-            && be.targets[0].mask == 15;
+        let fast = single_rgba8 && be.targets[0].blend.is_none();
+        let blend_rgba8 = single_rgba8 && be.targets[0].blend.is_some();
         let kind = if be.depth.is_some() { DEPTH } else { 0 }
             | if be.stencil.is_some() { STENCIL } else { 0 }
             | if fast { FAST_RGBA8 } else { 0 }

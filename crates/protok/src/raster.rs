@@ -253,7 +253,6 @@ fn shade_quad<FS: FragmentShader, const M: u8>(
         lin[l] = (lb, lc);
         depth[l] = (za + lb * (zb - za) + lc * (zc - za)).clamp(be.zmin, be.zmax);
     }
-    let _ = e_ca;
     // Depth keys, quantized once for the test and the write.
     let mut keys = [0u32; 4];
     if let (true, Some(dc)) = (M & DEPTH != 0, &be.depth) {

@@ -55,6 +55,21 @@ enum Command {
         /// Worker threads (0 = all cores).
         #[arg(long, default_value_t = 0)]
         threads: usize,
+        /// Render with an effect: a built-in one (see `protok effects`) or an effect file.
+        #[arg(long, value_name = "NAME")]
+        effect: Option<String>,
+        /// The effect's technique (default: the first this pipeline supports).
+        #[arg(long, value_name = "NAME", requires = "effect")]
+        technique: Option<String>,
+        /// Set an effect parameter (repeatable): --set warm=1,0.5,0 --set shininess=64.
+        #[arg(long = "set", value_name = "NAME=VALUE", requires = "effect")]
+        sets: Vec<String>,
+    },
+    /// List the built-in effects with their techniques, passes and parameters (with UI
+    /// annotations), and the registered programs.
+    Effects {
+        /// Only this effect (a built-in name or an effect file).
+        effect: Option<String>,
     },
     /// List the built-in scenes.
     Scenes,
@@ -142,6 +157,9 @@ fn run(cli: Cli) -> Result<(), String> {
             camera,
             out,
             threads,
+            effect,
+            technique,
+            sets,
         } => {
             if !(1..=8).contains(&ssaa) {
                 return Err(format!("ssaa {ssaa}: expected 1..=8"));
@@ -158,6 +176,11 @@ fn run(cli: Cli) -> Result<(), String> {
                 out,
                 camera,
                 threads,
+                effect: effect.map(|name| render_cmd::EffectChoice {
+                    name,
+                    technique,
+                    sets,
+                }),
             };
             let t = std::time::Instant::now();
             let files =
@@ -199,6 +222,10 @@ fn run(cli: Cli) -> Result<(), String> {
             let scene = scene.unwrap_or_else(|| protok_scene::builtin::DEFAULT_SCENE.to_string());
             protok_cli::gallery::inspect(&scene, size, &out, threads)?;
             eprintln!("protok: passes of '{scene}' in {}", out.display());
+            Ok(())
+        }
+        Command::Effects { effect } => {
+            print!("{}", protok_cli::effects_cmd::listing(effect.as_deref())?);
             Ok(())
         }
         Command::Scenes => {

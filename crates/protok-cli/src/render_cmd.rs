@@ -148,6 +148,38 @@ pub struct RenderJob {
     pub camera: Option<usize>,
     /// Worker threads.
     pub threads: usize,
+    /// The effect to render with (`None` = the standard forward renderer).
+    pub effect: Option<EffectChoice>,
+}
+
+/// `--effect NAME [--technique NAME] [--set name=value]...`
+#[derive(Clone, Debug, Default)]
+pub struct EffectChoice {
+    /// A built-in effect or an effect file.
+    pub name: String,
+    /// A technique (default: the first the pipeline supports).
+    pub technique: Option<String>,
+    /// Parameter assignments, `name=value`.
+    pub sets: Vec<String>,
+}
+
+/// Loads an effect, chooses its technique and applies the assignments (the set-up step).
+pub fn prepare_effect(
+    choice: &EffectChoice,
+    registry: &protok_fx::Registry,
+) -> Result<protok_fx::EffectRunner, String> {
+    let effect = protok_fx::find_effect(&choice.name, registry).map_err(|e| e.to_string())?;
+    let mut runner = protok_fx::EffectRunner::new(
+        effect,
+        choice.technique.as_deref(),
+        &protok_fx::Capabilities::protok(),
+    )
+    .map_err(|e| e.to_string())?;
+    runner
+        .params_mut()
+        .apply_assignments(&choice.sets)
+        .map_err(|e| e.to_string())?;
+    Ok(runner)
 }
 
 /// Runs a render job; returns the files written.
@@ -163,6 +195,12 @@ pub fn run(job: &RenderJob, progress: bool) -> Result<Vec<PathBuf>, String> {
             job.out.display()
         ));
     }
+    let registry = protok_fx::Registry::with_builtin();
+    let mut effect = job
+        .effect
+        .as_ref()
+        .map(|c| prepare_effect(c, &registry))
+        .transpose()?;
     let scene = load_scene(&job.scene)?;
     let device = Device::new(job.threads).map_err(|e| e.to_string())?;
     let animation = job.frames.is_some_and(|(a, b)| b > a);
@@ -194,7 +232,19 @@ pub fn run(job: &RenderJob, progress: bool) -> Result<Vec<PathBuf>, String> {
             height: job.size.1,
             ssaa: job.ssaa,
         };
-        let (img, _) = render(&device, &scene, &cam, &settings).map_err(|e| e.to_string())?;
+        let img = match effect.as_mut() {
+            Some(fx) => {
+                fx.time = f as f32 / 30.0;
+                fx.render(&device, &registry, &scene, &cam, &settings)
+                    .map_err(|e| e.to_string())?
+                    .image
+            }
+            None => {
+                render(&device, &scene, &cam, &settings)
+                    .map_err(|e| e.to_string())?
+                    .0
+            }
+        };
         let path = frame_path(&job.out, f, animation);
         write_atomically(&path, |tmp| {
             if ext == "exr" {

@@ -19,7 +19,139 @@ pub const SCENES: &[(&str, &str)] = &[
     ("terrain", "a terrain mesh from a fractal height map, textured by noise"),
     ("alpha", "alpha modes: opaque, alpha-tested (MASK) and blended (BLEND) cut-outs"),
     ("lights", "directional, point and spot lights with range falloff"),
+    ("many_lights", "M light types x N material types x L lights: the scene of the many-light strategies (16 lights)"),
 ];
+
+/// Lights of the `many_lights` scene (see [`many_lights`]).
+pub const MANY_LIGHTS_DEFAULT: usize = 16;
+
+/// The many-lights scene with `count` lights: seven material types (plain, diffuse map,
+/// normal map, gloss map, emissive, alpha-tested, metal) on a grid of objects over a
+/// floor, lit by one dim directional light and `count - 1` coloured point and spot lights
+/// (three spots to every point light beyond the first four) spread over the grid.
+pub fn many_lights(count: usize) -> Scene {
+    let mut s = Scene {
+        name: format!("many_lights_{count}"),
+        background: Vec4::new(0.02, 0.02, 0.03, 1.0),
+        ..Scene::default()
+    };
+    floor(&mut s, 14.0, 0.0);
+    let (bricks, heights, _) = textures::bricks(256);
+    let normal = textures::normal_map_from_height(&heights, 256, 256, 4.0);
+    let gloss = {
+        // glTF metallic-roughness: roughness in G, metal in B.
+        let n = textures::value_noise(128, 4, 3);
+        let data: Vec<u8> = n
+            .iter()
+            .flat_map(|v| [0, (40.0 + v * 215.0) as u8, 0, 255])
+            .collect();
+        let mut t = Texture::new(128, 128, ColorFormat::Rgba8Unorm, data).expect("valid size");
+        t.generate_mipmaps();
+        t
+    };
+    let mats = [
+        colour("plain", Vec3::new(0.8, 0.8, 0.8), 0.4, 0.0),
+        Material {
+            base_color_texture: Some(tex_ref(textures::checker(
+                128,
+                16,
+                [230, 200, 120, 255],
+                [60, 90, 160, 255],
+            ))),
+            ..colour("diffuse map", Vec3::ONE, 0.5, 0.0)
+        },
+        Material {
+            base_color_texture: Some(tex_ref(bricks)),
+            normal_texture: Some((tex_ref(normal), 1.0)),
+            ..colour("normal map", Vec3::ONE, 0.6, 0.0)
+        },
+        Material {
+            metallic_roughness_texture: Some(tex_ref(gloss)),
+            ..colour("gloss map", Vec3::new(0.3, 0.7, 0.4), 1.0, 0.0)
+        },
+        Material {
+            emissive: Vec3::new(0.6, 0.25, 0.05),
+            ..colour("emissive", Vec3::new(0.5, 0.3, 0.2), 0.5, 0.0)
+        },
+        Material {
+            base_color_texture: Some(tex_ref(circle_texture(128))),
+            alpha_mode: AlphaMode::Mask(0.5),
+            double_sided: true,
+            ..colour("alpha test", Vec3::new(0.9, 0.5, 0.8), 0.5, 0.0)
+        },
+        colour("metal", Vec3::new(0.95, 0.8, 0.5), 0.25, 1.0),
+    ];
+    let ids: Vec<usize> = mats.into_iter().map(|m| s.add_material(m)).collect();
+    let sphere = Arc::new(procedural::uv_sphere(0.55, 24, 48));
+    let cube = Arc::new(procedural::cube(0.9));
+    let torus = Arc::new(procedural::torus(0.45, 0.18, 40, 20));
+    let quad = {
+        let mut q = procedural::plane(1.1, 1);
+        q.transform(&Mat4::from_rotation_x(std::f32::consts::FRAC_PI_2));
+        Arc::new(q)
+    };
+    for row in 0..3 {
+        for (col, &m) in ids.iter().enumerate() {
+            let mesh = if col == 5 {
+                quad.clone()
+            } else {
+                [sphere.clone(), cube.clone(), torus.clone()][row].clone()
+            };
+            let x = col as f32 * 1.6 - 4.8;
+            let z = row as f32 * 1.8 - 1.8;
+            let world = Mat4::from_translation(Vec3::new(x, 0.6, z))
+                * Mat4::from_rotation_y(0.4 + row as f32 * 0.3);
+            s.add(mesh, m, world);
+        }
+    }
+    if count > 0 {
+        s.lights.push(Light {
+            intensity: 0.4,
+            ..sun()
+        });
+    }
+    // The other lights on a golden-angle spiral above the grid, colours around the hue
+    // circle; the same `count` always gives the same lights.
+    let n = count.saturating_sub(1);
+    for i in 0..n {
+        let t = (i as f32 + 0.5) / n.max(1) as f32;
+        let a = i as f32 * 2.399_963;
+        let r = 6.0 * t.sqrt();
+        let pos = Vec3::new(r * a.cos(), 1.4 + (i % 3) as f32 * 0.5, r * a.sin() * 0.6);
+        let hue = i as f32 * 0.618_034 % 1.0;
+        let color = Vec3::new(
+            0.5 + 0.5 * (std::f32::consts::TAU * hue).cos(),
+            0.5 + 0.5 * (std::f32::consts::TAU * (hue - 1.0 / 3.0)).cos(),
+            0.5 + 0.5 * (std::f32::consts::TAU * (hue - 2.0 / 3.0)).cos(),
+        );
+        // Fewer lights share the energy when there are many.
+        let energy = 24.0 / (n as f32).sqrt().max(1.0);
+        let spot = i % 4 == 3;
+        s.lights.push(Light {
+            kind: if spot {
+                LightKind::Spot {
+                    inner: 0.3,
+                    outer: 0.55,
+                }
+            } else {
+                LightKind::Point
+            },
+            color,
+            intensity: if spot { energy * 3.0 } else { energy },
+            range: Some(5.0),
+            position: pos,
+            direction: (Vec3::new(pos.x * 0.8, 0.0, pos.z * 0.8) - pos).normalize(),
+        });
+    }
+    s.cameras.push(Camera::look_at(
+        Vec3::new(0.0, 5.5, 8.5),
+        Vec3::new(0.0, 0.3, 0.0),
+        0.75,
+        0.1,
+        60.0,
+    ));
+    s
+}
 
 /// The default scene of `protok render`.
 pub const DEFAULT_SCENE: &str = "shapes";
@@ -321,6 +453,7 @@ pub fn scene(name: &str) -> Result<Scene, Error> {
                 50.0,
             ));
         }
+        "many_lights" => return Ok(many_lights(MANY_LIGHTS_DEFAULT)),
         other => {
             let names: Vec<&str> = SCENES.iter().map(|(n, _)| *n).collect();
             return Err(Error::Unknown(format!(

@@ -333,24 +333,7 @@ pub fn render(
     let lights = shading_lights(scene, camera);
     let eye = camera.eye();
     let mut stats = DrawStats::default();
-    // Opaque and masked first; blended after, farthest first.
-    let mut order: Vec<&Instance> = scene.instances.iter().collect();
-    let blended = |i: &Instance| {
-        scene
-            .materials
-            .get(i.material)
-            .is_some_and(|m| m.alpha_mode == AlphaMode::Blend)
-    };
-    let view_depth = |i: &Instance| {
-        let (lo, hi) = i.mesh.bounds();
-        -(view * i.world).transform_point3((lo + hi) * 0.5).z
-    };
-    order.sort_by(|a, b| match (blended(a), blended(b)) {
-        (false, true) => std::cmp::Ordering::Less,
-        (true, false) => std::cmp::Ordering::Greater,
-        (true, true) => view_depth(b).total_cmp(&view_depth(a)),
-        (false, false) => std::cmp::Ordering::Equal,
-    });
+    let order = draw_order(scene, view);
     let default_material = Material::default();
     for inst in order {
         let material = scene
@@ -376,6 +359,29 @@ pub fn render(
         stats.add(&s);
     }
     Ok((resolve(&hdr, ssaa, settings.width, settings.height)?, stats))
+}
+
+/// The order instances are drawn in: opaque and masked first (scene order), then blended
+/// ones farthest first (by the view-space depth of their bounds' centre).
+pub fn draw_order(scene: &Scene, view: Mat4) -> Vec<&Instance> {
+    let mut order: Vec<&Instance> = scene.instances.iter().collect();
+    let blended = |i: &Instance| {
+        scene
+            .materials
+            .get(i.material)
+            .is_some_and(|m| m.alpha_mode == AlphaMode::Blend)
+    };
+    let view_depth = |i: &Instance| {
+        let (lo, hi) = i.mesh.bounds();
+        -(view * i.world).transform_point3((lo + hi) * 0.5).z
+    };
+    order.sort_by(|a, b| match (blended(a), blended(b)) {
+        (false, true) => std::cmp::Ordering::Less,
+        (true, false) => std::cmp::Ordering::Greater,
+        (true, true) => view_depth(b).total_cmp(&view_depth(a)),
+        (false, false) => std::cmp::Ordering::Equal,
+    });
+    order
 }
 
 /// Box-filters a supersampled linear image down by `factor` into a linear RGBA32F target.

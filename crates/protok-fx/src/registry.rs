@@ -1,0 +1,306 @@
+//! The program registry: Rust vertex and fragment programs by name, so effect files can
+//! name them. Users register their own next to the built-in ones.
+//!
+//! A vertex program is a factory that makes a [`VertexStage`] per draw (from the instance's
+//! matrices and the effect's parameters). A fragment program is a function that builds its
+//! concrete `FragmentShader` from the draw's context and hands it to [`PassDraw::draw`]: the
+//! fragment shader stays monomorphised (inlined into the rasterizer), the vertex stage is
+//! called through one virtual call per vertex.
+use crate::param::{ParamType, Params};
+use crate::{Error, Result};
+use glam::{Mat3, Mat4, Vec3, Vec4};
+use protok::{
+    ColorTarget, DepthStencilTarget, Device, Draw, DrawStats, FragmentShader, Indices, Pipeline,
+    RenderTargets, Texture, VertexIds, VertexOutput, VertexShader,
+};
+use protok_scene::render::{StdVaryings, StdVertex};
+use protok_scene::scene::Material;
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+use crate::lighting::Light;
+use crate::variants::VariantCache;
+
+/// What a program declares about itself: shown by `protok effects` and checked when an
+/// effect is loaded.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ProgramInfo {
+    /// A sentence for listings.
+    pub description: String,
+    /// The effect parameters it reads, with their types.
+    pub params: Vec<(String, ParamType)>,
+    /// How many input targets it samples.
+    pub inputs: usize,
+    /// How many colour targets it writes (fragment programs).
+    pub outputs: usize,
+}
+
+impl ProgramInfo {
+    /// A description with no parameters, no inputs and one output.
+    pub fn new(description: &str) -> ProgramInfo {
+        ProgramInfo {
+            description: description.to_string(),
+            outputs: 1,
+            ..ProgramInfo::default()
+        }
+    }
+    /// Adds a parameter read by the program.
+    pub fn param(mut self, name: &str, ty: ParamType) -> ProgramInfo {
+        self.params.push((name.to_string(), ty));
+        self
+    }
+    /// Sets the number of input targets.
+    pub fn inputs(mut self, n: usize) -> ProgramInfo {
+        self.inputs = n;
+        self
+    }
+    /// Sets the number of colour outputs.
+    pub fn outputs(mut self, n: usize) -> ProgramInfo {
+        self.outputs = n;
+        self
+    }
+}
+
+/// A vertex program made for one draw: standard vertices in, standard varyings out.
+pub trait VertexStage: Sync {
+    /// Shades one vertex.
+    fn shade(&self, v: &StdVertex, ids: VertexIds) -> VertexOutput<StdVaryings>;
+}
+
+/// What a vertex program is made from.
+#[derive(Clone, Copy, Debug)]
+pub struct VertexContext<'a> {
+    /// Object to world.
+    pub world: Mat4,
+    /// Inverse transpose of `world`'s upper 3x3.
+    pub normal_matrix: Mat3,
+    /// World to view.
+    pub view: Mat4,
+    /// World to clip.
+    pub view_projection: Mat4,
+    /// Eye position (world).
+    pub eye: Vec3,
+    /// The effect's parameters.
+    pub params: &'a Params,
+    /// The scene's lights (sorted: directional, point, spot).
+    pub lights: &'a [Light],
+    /// The material of the instance.
+    pub material: &'a Material,
+    /// Seconds of animation time.
+    pub time: f32,
+}
+
+type MakeVertex = dyn Fn(&VertexContext) -> Box<dyn VertexStage> + Send + Sync;
+type RunFragment = dyn Fn(&mut PassDraw) -> Result<DrawStats> + Send + Sync;
+
+/// A registered vertex program.
+pub struct VertexProgram {
+    /// What it declares.
+    pub info: ProgramInfo,
+    make: Arc<MakeVertex>,
+}
+
+/// A registered fragment program.
+pub struct FragmentProgram {
+    /// What it declares.
+    pub info: ProgramInfo,
+    run: Arc<RunFragment>,
+}
+
+impl FragmentProgram {
+    /// Runs the program for one draw.
+    pub fn run(&self, d: &mut PassDraw) -> Result<DrawStats> {
+        (self.run)(d)
+    }
+}
+
+impl VertexProgram {
+    /// Makes the program's stage for one draw.
+    pub fn make(&self, c: &VertexContext) -> Box<dyn VertexStage> {
+        (self.make)(c)
+    }
+}
+
+/// Programs by name.
+///
+/// ```
+/// use protok_fx::{Registry, ProgramInfo, ParamType};
+/// use protok_fx::programs::SolidColor;
+/// let mut r = Registry::with_builtin();
+/// r.register_fragment(
+///     "tint",
+///     ProgramInfo::new("a constant colour").param("tint", ParamType::Color),
+///     |d| {
+///         let color = d.params.vec4("tint");
+///         d.draw(&SolidColor { color })
+///     },
+/// );
+/// assert!(r.fragment_names().contains(&"tint".to_string()));
+/// ```
+#[derive(Default)]
+pub struct Registry {
+    vertex: BTreeMap<String, VertexProgram>,
+    fragment: BTreeMap<String, FragmentProgram>,
+}
+
+impl Registry {
+    /// An empty registry.
+    pub fn new() -> Registry {
+        Registry::default()
+    }
+    /// The built-in programs ([`crate::programs`]).
+    pub fn with_builtin() -> Registry {
+        let mut r = Registry::new();
+        crate::programs::register(&mut r);
+        r
+    }
+    /// Registers (or replaces) a vertex program.
+    pub fn register_vertex<S: VertexStage + 'static>(
+        &mut self,
+        name: &str,
+        info: ProgramInfo,
+        make: impl Fn(&VertexContext) -> S + Send + Sync + 'static,
+    ) {
+        self.vertex.insert(
+            name.to_string(),
+            VertexProgram {
+                info,
+                make: Arc::new(move |c| Box::new(make(c))),
+            },
+        );
+    }
+    /// Registers (or replaces) a fragment program.
+    pub fn register_fragment(
+        &mut self,
+        name: &str,
+        info: ProgramInfo,
+        run: impl Fn(&mut PassDraw) -> Result<DrawStats> + Send + Sync + 'static,
+    ) {
+        self.fragment.insert(
+            name.to_string(),
+            FragmentProgram {
+                info,
+                run: Arc::new(run),
+            },
+        );
+    }
+    /// A vertex program.
+    pub fn vertex_program(&self, name: &str) -> Option<&VertexProgram> {
+        self.vertex.get(name)
+    }
+    /// A fragment program.
+    pub fn fragment_program(&self, name: &str) -> Option<&FragmentProgram> {
+        self.fragment.get(name)
+    }
+    /// Names of the vertex programs, sorted.
+    pub fn vertex_names(&self) -> Vec<String> {
+        self.vertex.keys().cloned().collect()
+    }
+    /// Names of the fragment programs, sorted.
+    pub fn fragment_names(&self) -> Vec<String> {
+        self.fragment.keys().cloned().collect()
+    }
+}
+
+/// A target a program samples.
+#[derive(Clone, Copy)]
+pub enum Input<'a> {
+    /// A colour target.
+    Color(&'a ColorTarget),
+    /// A depth(-stencil) target.
+    Depth(&'a DepthStencilTarget),
+}
+
+/// The calling convention of `VertexShader` around a [`VertexStage`].
+struct DynVs<'a>(&'a dyn VertexStage);
+
+impl VertexShader for DynVs<'_> {
+    type Vertex = StdVertex;
+    type Varyings = StdVaryings;
+    #[inline]
+    fn shade(&self, v: &StdVertex, ids: VertexIds) -> VertexOutput<StdVaryings> {
+        self.0.shade(v, ids)
+    }
+}
+
+/// One draw of a pass as a fragment program sees it: the effect's parameters and textures,
+/// the material, lights and camera, the input targets, and [`PassDraw::draw`].
+pub struct PassDraw<'a, 'b> {
+    /// The device.
+    pub device: &'a Device,
+    /// The pass's name.
+    pub pass: &'a str,
+    /// The effect's parameters.
+    pub params: &'a Params,
+    /// Texture parameters, resolved.
+    pub textures: &'a BTreeMap<String, Arc<Texture>>,
+    /// The instance's material (the default material for full-screen draws).
+    pub material: &'a Material,
+    /// The material's index in the scene (`usize::MAX` for full-screen draws).
+    pub material_index: usize,
+    /// The scene's lights, sorted: directional, point, spot.
+    pub lights: &'a [Light],
+    /// The light of this repetition of a `for_each = "light"` pass.
+    pub light: Option<usize>,
+    /// Eye position (world).
+    pub eye: Vec3,
+    /// World to clip.
+    pub view_projection: Mat4,
+    /// The scene's background colour.
+    pub background: Vec4,
+    /// The targets the pass reads, in slot order.
+    pub inputs: &'a [Input<'a>],
+    /// Übershader variant selection, cached per material.
+    pub variants: &'a mut VariantCache,
+    pub(crate) targets: &'a mut RenderTargets<'b>,
+    pub(crate) pipeline: &'a Pipeline,
+    pub(crate) vs: &'a dyn VertexStage,
+    pub(crate) vertices: &'a [StdVertex],
+    pub(crate) indices: &'a [u32],
+}
+
+impl<'a> PassDraw<'a, '_> {
+    /// Draws the pass's geometry with fragment shader `fs`.
+    pub fn draw<FS: FragmentShader<Varyings = StdVaryings>>(
+        &mut self,
+        fs: &FS,
+    ) -> Result<DrawStats> {
+        let draw = Draw::new(self.vertices).indexed(Indices::U32(self.indices));
+        Ok(self
+            .device
+            .draw(self.targets, self.pipeline, &DynVs(self.vs), fs, &draw)?)
+    }
+
+    /// The colour target in input slot `i`.
+    pub fn color_input(&self, i: usize) -> Result<&'a ColorTarget> {
+        match self.inputs.get(i) {
+            Some(Input::Color(c)) => Ok(c),
+            _ => Err(Error::Program {
+                pass: self.pass.to_string(),
+                program: String::new(),
+                why: format!("input slot {i} is not a colour target"),
+            }),
+        }
+    }
+
+    /// The depth target in input slot `i`.
+    pub fn depth_input(&self, i: usize) -> Result<&'a DepthStencilTarget> {
+        match self.inputs.get(i) {
+            Some(Input::Depth(d)) => Ok(d),
+            _ => Err(Error::Program {
+                pass: self.pass.to_string(),
+                program: String::new(),
+                why: format!("input slot {i} is not a depth target"),
+            }),
+        }
+    }
+
+    /// A texture parameter, resolved.
+    pub fn texture(&self, param: &str) -> Result<&'a Arc<Texture>> {
+        self.textures.get(param).ok_or_else(|| Error::Program {
+            pass: self.pass.to_string(),
+            program: String::new(),
+            why: format!("texture parameter `{param}` is not declared"),
+        })
+    }
+}

@@ -1,0 +1,480 @@
+//! Running an effect: set up once ([`EffectRunner::new`]), then per frame
+//! ([`EffectRunner::render`]) every pass of the chosen technique runs in order on the
+//! scene's draws, writing its targets; later passes sample earlier passes' targets.
+use crate::effect::{Capabilities, DrawSource, Effect, Repeat, TargetFormat, TargetRef, Technique};
+use crate::lighting::scene_lights;
+use crate::param::{ParamType, ParamValue, Params};
+use crate::programs::fullscreen_triangle;
+use crate::registry::{Input, PassDraw, Registry, VertexContext};
+use crate::variants::VariantCache;
+use crate::{Error, Result};
+use glam::Vec4;
+use protok::{
+    ColorFormat, ColorSpace, ColorTarget, CullMode, DepthFormat, DepthOnly, DepthStencilTarget,
+    Device, DrawStats, RenderTargets, Texture,
+};
+use protok_scene::render::{
+    draw_order, material_pipeline, resolve, std_vertices, FrameSettings, StdVertex,
+};
+use protok_scene::scene::{AlphaMode, Camera, Instance, Material, Scene};
+use std::collections::{BTreeMap, HashMap};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// What one pass did in a frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PassReport {
+    /// The pass's name.
+    pub name: String,
+    /// Its programs: `vertex/fragment`.
+    pub programs: String,
+    /// Targets written.
+    pub writes: Vec<String>,
+    /// Targets read.
+    pub reads: Vec<String>,
+    /// Draw calls issued.
+    pub draws: u64,
+    /// Pipeline counters summed over the draws.
+    pub stats: DrawStats,
+    /// Wall time (seconds).
+    pub seconds: f64,
+}
+
+/// One rendered frame.
+pub struct Frame {
+    /// The image: linear RGBA32F at the output size (supersampling resolved).
+    pub image: ColorTarget,
+    /// The passes in the order they ran.
+    pub passes: Vec<PassReport>,
+    /// Every pass's counters summed.
+    pub stats: DrawStats,
+}
+
+enum Slot {
+    Color(ColorTarget),
+    Depth(DepthStencilTarget),
+}
+
+/// An effect ready to run: technique chosen, parameters, textures and targets.
+///
+/// ```
+/// use protok::Device;
+/// use protok_fx::{builtin_effect, EffectRunner, Registry, Capabilities};
+/// use protok_scene::{builtin, render::FrameSettings};
+/// let registry = Registry::with_builtin();
+/// let mut fx = EffectRunner::new(builtin_effect("gooch").unwrap(), None, &Capabilities::protok()).unwrap();
+/// fx.params_mut().set_str("warm", "1, 0.5, 0").unwrap();
+/// let scene = builtin::scene("teapot").unwrap();
+/// let frame = fx
+///     .render(&Device::new(1).unwrap(), &registry, &scene, &scene.default_camera(),
+///             &FrameSettings { width: 64, height: 36, ssaa: 1 })
+///     .unwrap();
+/// assert_eq!(frame.passes.len(), 2); // shade, then edges
+/// ```
+pub struct EffectRunner {
+    effect: Effect,
+    technique: usize,
+    params: Params,
+    textures: BTreeMap<String, Arc<Texture>>,
+    texture_sources: HashMap<String, Arc<Texture>>,
+    slots: Vec<Option<Slot>>,
+    vertices: HashMap<usize, Arc<Vec<StdVertex>>>,
+    /// Übershader variant selection and its counters.
+    pub variants: VariantCache,
+    /// Animation time (seconds) handed to vertex programs.
+    pub time: f32,
+}
+
+impl EffectRunner {
+    /// Chooses the technique (by name, or the first `caps` supports) and prepares
+    /// default parameters.
+    pub fn new(effect: Effect, technique: Option<&str>, caps: &Capabilities) -> Result<Self> {
+        let t = effect.technique(technique, caps)?;
+        let technique = effect
+            .techniques
+            .iter()
+            .position(|x| std::ptr::eq(x, t))
+            .unwrap_or(0);
+        Ok(EffectRunner {
+            params: effect.params(),
+            effect,
+            technique,
+            textures: BTreeMap::new(),
+            texture_sources: HashMap::new(),
+            slots: Vec::new(),
+            vertices: HashMap::new(),
+            variants: VariantCache::default(),
+            time: 0.0,
+        })
+    }
+    /// The effect.
+    pub fn effect(&self) -> &Effect {
+        &self.effect
+    }
+    /// The technique that runs.
+    pub fn technique(&self) -> &Technique {
+        &self.effect.techniques[self.technique]
+    }
+    /// The parameters.
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+    /// The parameters, to set.
+    pub fn params_mut(&mut self) -> &mut Params {
+        &mut self.params
+    }
+
+    /// A named target's contents after the last frame (G-buffers, shadow maps), as
+    /// colour or depth.
+    pub fn target(&self, name: &str) -> Option<TargetView<'_>> {
+        let i = self.effect.targets.iter().position(|t| t.name == name)?;
+        match self.slots.get(2 + i)?.as_ref()? {
+            Slot::Color(c) => Some(TargetView::Color(c)),
+            Slot::Depth(d) => Some(TargetView::Depth(d)),
+        }
+    }
+
+    fn resolve_textures(&mut self) -> Result<()> {
+        self.textures.clear();
+        for d in self.params.decls() {
+            if d.ty != ParamType::Texture {
+                continue;
+            }
+            let Some(ParamValue::Texture(src)) = self.params.get(&d.name) else {
+                continue;
+            };
+            let tex = match self.texture_sources.get(src) {
+                Some(t) => t.clone(),
+                None => {
+                    let t = Arc::new(named_texture(src).map_err(|why| Error::Texture {
+                        name: d.name.clone(),
+                        why,
+                    })?);
+                    self.texture_sources.insert(src.clone(), t.clone());
+                    t
+                }
+            };
+            self.textures.insert(d.name.clone(), tex);
+        }
+        Ok(())
+    }
+
+    fn prepare_targets(&mut self, w: u32, h: u32, background: Vec4) -> Result<()> {
+        let n = 2 + self.effect.targets.len();
+        self.slots.resize_with(n, || None);
+        let fits_color = |s: &Option<Slot>, w: u32, h: u32, f: ColorFormat| matches!(s, Some(Slot::Color(c)) if c.width() == w && c.height() == h && c.format() == f);
+        let fits_depth = |s: &Option<Slot>, w: u32, h: u32, f: DepthFormat| matches!(s, Some(Slot::Depth(d)) if d.width() == w && d.height() == h && d.format() == f);
+        if !fits_color(&self.slots[0], w, h, ColorFormat::Rgba32Float) {
+            self.slots[0] = Some(Slot::Color(ColorTarget::new(
+                w,
+                h,
+                ColorFormat::Rgba32Float,
+            )?));
+        }
+        if !fits_depth(&self.slots[1], w, h, DepthFormat::D32FloatS8Uint) {
+            self.slots[1] = Some(Slot::Depth(DepthStencilTarget::new(
+                w,
+                h,
+                DepthFormat::D32FloatS8Uint,
+            )?));
+        }
+        for (i, t) in self.effect.targets.iter().enumerate() {
+            let (tw, th) = t.size.resolve(w, h);
+            let s = &mut self.slots[2 + i];
+            match t.format {
+                TargetFormat::Color(f) if !fits_color(s, tw, th, f) => {
+                    *s = Some(Slot::Color(ColorTarget::new(tw, th, f)?))
+                }
+                TargetFormat::Depth(f) if !fits_depth(s, tw, th, f) => {
+                    *s = Some(Slot::Depth(DepthStencilTarget::new(tw, th, f)?))
+                }
+                _ => {}
+            }
+        }
+        // Every frame starts from cleared targets: background colour, depth 1, zeros.
+        for (i, s) in self.slots.iter_mut().enumerate() {
+            match s {
+                Some(Slot::Color(c)) => c.clear(if i == 0 { background } else { Vec4::ZERO }),
+                Some(Slot::Depth(d)) => {
+                    d.clear_depth(1.0);
+                    d.clear_stencil(0);
+                }
+                None => {}
+            }
+        }
+        Ok(())
+    }
+
+    fn slot_name(&self, r: TargetRef) -> String {
+        match r {
+            TargetRef::Frame => "frame".into(),
+            TargetRef::FrameDepth => "frame_depth".into(),
+            TargetRef::Named(i) => self.effect.targets[i].name.clone(),
+        }
+    }
+
+    /// Renders one frame of `scene` from `camera`: every pass of the technique in order.
+    pub fn render(
+        &mut self,
+        device: &Device,
+        registry: &Registry,
+        scene: &Scene,
+        camera: &Camera,
+        settings: &FrameSettings,
+    ) -> Result<Frame> {
+        let ssaa = settings.ssaa.clamp(1, 8);
+        let (w, h) = (settings.width.max(1) * ssaa, settings.height.max(1) * ssaa);
+        self.resolve_textures()?;
+        self.prepare_targets(w, h, scene.background)?;
+        let aspect = settings.width.max(1) as f32 / settings.height.max(1) as f32;
+        let view = camera.view();
+        let view_projection = camera.projection_matrix(aspect) * view;
+        let eye = camera.eye();
+        let lights = scene_lights(scene, camera);
+        let order = draw_order(scene, view);
+        let default_material = Material::default();
+        let fullscreen = fullscreen_triangle();
+        let fullscreen_indices = [0u32, 1, 2];
+        for inst in &order {
+            let key = Arc::as_ptr(&inst.mesh) as usize;
+            self.vertices
+                .entry(key)
+                .or_insert_with(|| Arc::new(std_vertices(&inst.mesh)));
+        }
+
+        let technique = self.effect.techniques[self.technique].clone();
+        let mut reports = Vec::new();
+        let mut total = DrawStats::default();
+        for pass in &technique.passes {
+            let start = Instant::now();
+            let mut report = PassReport {
+                name: pass.name.clone(),
+                programs: format!(
+                    "{}/{}",
+                    pass.vertex,
+                    pass.fragment.as_deref().unwrap_or("depth-only")
+                ),
+                writes: pass
+                    .color
+                    .iter()
+                    .chain(pass.depth.iter())
+                    .map(|r| self.slot_name(*r))
+                    .collect(),
+                reads: pass.inputs.iter().map(|r| self.slot_name(*r)).collect(),
+                draws: 0,
+                stats: DrawStats::default(),
+                seconds: 0.0,
+            };
+            let index = |r: TargetRef| match r {
+                TargetRef::Frame => 0,
+                TargetRef::FrameDepth => 1,
+                TargetRef::Named(i) => 2 + i,
+            };
+            // Take the written targets out, so the read ones can be borrowed beside them.
+            let mut owned: Vec<(usize, Slot)> = Vec::new();
+            for r in pass.color.iter().chain(pass.depth.iter()) {
+                let i = index(*r);
+                if let Some(s) = self.slots[i].take() {
+                    owned.push((i, s));
+                }
+            }
+            let result = (|| -> Result<()> {
+                let inputs: Vec<Input> = pass
+                    .inputs
+                    .iter()
+                    .filter_map(|r| match self.slots[index(*r)].as_ref() {
+                        Some(Slot::Color(c)) => Some(Input::Color(c)),
+                        Some(Slot::Depth(d)) => Some(Input::Depth(d)),
+                        None => None,
+                    })
+                    .collect();
+                let mut targets = RenderTargets::new();
+                for (_, s) in owned.iter_mut() {
+                    match s {
+                        Slot::Color(c) => targets = targets.color(c),
+                        Slot::Depth(d) => targets = targets.depth(d),
+                    }
+                }
+                if let Some(c) = pass.clear_color {
+                    targets.clear_color(c);
+                }
+                if pass.clear_depth.is_some() || pass.clear_stencil.is_some() {
+                    targets.clear_depth_stencil(
+                        pass.clear_depth.unwrap_or(1.0),
+                        pass.clear_stencil.unwrap_or(0),
+                    );
+                }
+                let vprog =
+                    registry
+                        .vertex_program(&pass.vertex)
+                        .ok_or_else(|| Error::Program {
+                            pass: pass.name.clone(),
+                            program: pass.vertex.clone(),
+                            why: "not registered".into(),
+                        })?;
+                let fprog = match &pass.fragment {
+                    Some(f) => {
+                        Some(registry.fragment_program(f).ok_or_else(|| Error::Program {
+                            pass: pass.name.clone(),
+                            program: f.clone(),
+                            why: "not registered".into(),
+                        })?)
+                    }
+                    None => None,
+                };
+                let repeats = match pass.repeat {
+                    Repeat::Once => vec![None],
+                    Repeat::PerLight => (0..lights.len()).map(Some).collect(),
+                };
+                let draws: Vec<Option<&Instance>> = match pass.draw {
+                    DrawSource::Fullscreen => vec![None],
+                    DrawSource::Scene => order.iter().map(|i| Some(*i)).collect(),
+                    DrawSource::Opaque | DrawSource::Blended => order
+                        .iter()
+                        .filter(|i| {
+                            let blended = scene
+                                .materials
+                                .get(i.material)
+                                .is_some_and(|m| m.alpha_mode == AlphaMode::Blend);
+                            blended == (pass.draw == DrawSource::Blended)
+                        })
+                        .map(|i| Some(*i))
+                        .collect(),
+                };
+                for light in repeats {
+                    for inst in &draws {
+                        let (material, material_index, world, normal_matrix) = match inst {
+                            Some(i) => (
+                                scene.materials.get(i.material).unwrap_or(&default_material),
+                                i.material,
+                                i.world,
+                                i.normal_matrix(),
+                            ),
+                            None => (
+                                &default_material,
+                                usize::MAX,
+                                glam::Mat4::IDENTITY,
+                                glam::Mat3::IDENTITY,
+                            ),
+                        };
+                        let mut pipeline = pass.state;
+                        if inst.is_some() {
+                            let mp = material_pipeline(material);
+                            if pass.cull_from_material {
+                                pipeline.raster.cull = mp.raster.cull;
+                            }
+                            if pass.blend_from_material && material.alpha_mode == AlphaMode::Blend {
+                                pipeline.targets[0].blend = mp.targets[0].blend;
+                                pipeline.depth_stencil.depth_write = false;
+                            }
+                        } else if pass.cull_from_material {
+                            pipeline.raster.cull = CullMode::None;
+                        }
+                        let vs = vprog.make(&VertexContext {
+                            world,
+                            normal_matrix,
+                            view,
+                            view_projection,
+                            eye,
+                            params: &self.params,
+                            lights: &lights,
+                            material,
+                            time: self.time,
+                        });
+                        let (vertices, indices): (&[StdVertex], &[u32]) = match inst {
+                            Some(i) => (
+                                self.vertices[&(Arc::as_ptr(&i.mesh) as usize)].as_slice(),
+                                &i.mesh.indices,
+                            ),
+                            None => (&fullscreen, &fullscreen_indices),
+                        };
+                        let mut d = PassDraw {
+                            device,
+                            pass: &pass.name,
+                            params: &self.params,
+                            textures: &self.textures,
+                            material,
+                            material_index,
+                            lights: &lights,
+                            light,
+                            eye,
+                            view_projection,
+                            background: scene.background,
+                            inputs: &inputs,
+                            variants: &mut self.variants,
+                            targets: &mut targets,
+                            pipeline: &pipeline,
+                            vs: &*vs,
+                            vertices,
+                            indices,
+                        };
+                        let s = match fprog {
+                            Some(f) => f.run(&mut d)?,
+                            None => d.draw(&DepthOnly::default())?,
+                        };
+                        report.draws += 1;
+                        report.stats.add(&s);
+                    }
+                }
+                Ok(())
+            })();
+            for (i, s) in owned {
+                self.slots[i] = Some(s);
+            }
+            result?;
+            report.seconds = start.elapsed().as_secs_f64();
+            total.add(&report.stats);
+            reports.push(report);
+        }
+        let image = match &self.slots[0] {
+            Some(Slot::Color(c)) => {
+                resolve(c, ssaa, settings.width.max(1), settings.height.max(1))?
+            }
+            _ => unreachable_frame()?,
+        };
+        Ok(Frame {
+            image,
+            passes: reports,
+            stats: total,
+        })
+    }
+}
+
+fn unreachable_frame() -> Result<ColorTarget> {
+    Err(Error::Program {
+        pass: String::new(),
+        program: String::new(),
+        why: "the frame target is missing".into(),
+    })
+}
+
+/// A named target's contents.
+pub enum TargetView<'a> {
+    /// Colour.
+    Color(&'a ColorTarget),
+    /// Depth(-stencil).
+    Depth(&'a DepthStencilTarget),
+}
+
+/// A texture parameter's value made into a texture: a built-in procedural texture
+/// (`white`, `black`, `flat_normal`, `checker`, `bricks`, `bricks_normal`, `noise`, `sky`)
+/// or an image file (sRGB colour).
+pub fn named_texture(name: &str) -> std::result::Result<Texture, String> {
+    use protok_scene::textures as tx;
+    let solid = |rgba: [u8; 4]| {
+        Texture::new(1, 1, ColorFormat::Rgba8Unorm, rgba.to_vec()).map_err(|e| e.to_string())
+    };
+    Ok(match name {
+        "white" => solid([255; 4])?,
+        "black" => solid([0, 0, 0, 255])?,
+        "flat_normal" => solid([128, 128, 255, 255])?,
+        "checker" => tx::checker(256, 32, [230, 230, 230, 255], [40, 40, 40, 255]),
+        "bricks" => tx::bricks(256).0,
+        "bricks_normal" => tx::bricks(256).2,
+        "noise" => tx::noise_texture(256, 5, 7),
+        "sky" => tx::sky_cube(64),
+        path => Texture::load(path, ColorSpace::Srgb).map_err(|e| {
+            format!("`{path}` is not a built-in texture (white, black, flat_normal, checker, bricks, bricks_normal, noise, sky) and cannot be loaded: {e}")
+        })?,
+    })
+}

@@ -129,7 +129,7 @@ pub fn gallery(
     let device = Device::new(threads).map_err(|e| e.to_string())?;
     let scenes = protok_scene::builtin::SCENES;
     let bar = progress.then(|| {
-        let b = indicatif::ProgressBar::new(scenes.len() as u64 + 1);
+        let b = indicatif::ProgressBar::new((scenes.len() + GALLERY_EFFECTS.len()) as u64 + 1);
         b.set_style(
             indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {msg}")
                 .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
@@ -171,6 +171,69 @@ pub fn gallery(
             b.inc(1);
         }
     }
+    let registry = protok_fx::Registry::with_builtin();
+    for (effect, technique, scene_name, what) in GALLERY_EFFECTS {
+        if let Some(b) = &bar {
+            b.set_message(format!("{effect}/{technique}"));
+        }
+        let choice = crate::render_cmd::EffectChoice {
+            name: effect.to_string(),
+            technique: Some(technique.to_string()),
+            sets: vec![],
+        };
+        let mut fx = crate::render_cmd::prepare_effect(&choice, &registry)?;
+        let scene = protok_scene::builtin::scene(scene_name).map_err(|e| e.to_string())?;
+        let t = Instant::now();
+        let frame = fx
+            .render(
+                &device,
+                &registry,
+                &scene,
+                &scene.default_camera(),
+                &FrameSettings {
+                    width: size.0,
+                    height: size.1,
+                    ssaa: 1,
+                },
+            )
+            .map_err(|e| e.to_string())?;
+        let ms = t.elapsed().as_secs_f64() * 1000.0;
+        let file = format!("fx_{effect}_{technique}.png");
+        save(&frame.image, &dir.join(&file))?;
+        let passes: Vec<String> = frame
+            .passes
+            .iter()
+            .map(|p| format!("{} ({} draws)", p.name, p.draws))
+            .collect();
+        cards.push(card(
+            &file,
+            &format!("effect {effect}, technique {technique}"),
+            what,
+            &format!("passes: {}", passes.join(", ")),
+            ms,
+        ));
+        for target in fx.written_targets() {
+            if let Some(protok_fx::TargetView::Color(c)) = fx.target(target) {
+                let file = format!("fx_{effect}_{technique}_{target}.png");
+                save_rgba8(
+                    &dir.join(&file),
+                    c.width(),
+                    c.height(),
+                    &target_picture(target, c),
+                )?;
+                cards.push(card(
+                    &file,
+                    &format!("{effect}/{technique}: target {target}"),
+                    "a render target written by one pass and sampled by a later one",
+                    &format!("{:?}", c.format()),
+                    0.0,
+                ));
+            }
+        }
+        if let Some(b) = &bar {
+            b.inc(1);
+        }
+    }
     let scene = protok_scene::builtin::scene("shapes").map_err(|e| e.to_string())?;
     let passes = inspect_scene(&device, &scene, size, dir, "inspect_")?;
     for p in passes.iter().skip(1) {
@@ -199,6 +262,40 @@ pub fn gallery(
     Ok(cards.len())
 }
 
+/// The effects the gallery shows: (effect, technique, scene, caption).
+pub const GALLERY_EFFECTS: &[(&str, &str, &str, &str)] = &[
+    (
+        "gooch",
+        "silhouette",
+        "teapot",
+        "Gooch warm/cool tones with silhouette edges (back faces as lines)",
+    ),
+    (
+        "phong",
+        "per_pixel",
+        "teapot",
+        "Phong shading, the material and a directional light as parameters",
+    ),
+    (
+        "phong",
+        "per_vertex",
+        "teapot",
+        "the per-vertex (Gouraud) fallback technique of the same effect",
+    ),
+    (
+        "many_lights",
+        "uber",
+        "many_lights",
+        "16 lights on seven material types, übershader variants",
+    ),
+    (
+        "many_lights",
+        "deferred",
+        "many_lights",
+        "the same by deferred shading: G-buffers, then one full-screen lighting pass",
+    ),
+];
+
 fn view_caption(name: &str) -> &'static str {
     match name {
         "depth" => "the depth buffer in false colour: near is red, far is blue",
@@ -218,4 +315,195 @@ fn card(img: &str, title: &str, what: &str, passes: &str, ms: f64) -> String {
     format!(
         "<figure><img src=\"{img}\" alt=\"{title}\"><figcaption><b>{title}</b>: {what}<br><small>{passes}; {ms:.1} ms per frame</small></figcaption></figure>"
     )
+}
+
+/// A target's contents as 8-bit RGBA for a picture: normals as `n * 0.5 + 0.5`, positions
+/// normalised to the covered pixels' bounds, other colours clamped (all shown as stored,
+/// without the sRGB curve).
+pub fn target_picture(name: &str, t: &protok::ColorTarget) -> Vec<u8> {
+    use protok::glam::Vec4;
+    let px = t.read_linear();
+    let (mut lo, mut hi) = (Vec4::splat(f32::INFINITY), Vec4::splat(f32::NEG_INFINITY));
+    for p in &px {
+        if p.w > 0.0 {
+            lo = lo.min(*p);
+            hi = hi.max(*p);
+        }
+    }
+    let map = |p: Vec4| -> Vec4 {
+        if name.contains("normal") {
+            (p * 0.5 + Vec4::splat(0.5)).with_w(1.0)
+        } else if name.contains("position") {
+            if p.w == 0.0 {
+                Vec4::new(0.0, 0.0, 0.0, 1.0)
+            } else {
+                ((p - lo) / (hi - lo).max(Vec4::splat(1e-6))).with_w(1.0)
+            }
+        } else {
+            p.with_w(1.0)
+        }
+    };
+    px.iter()
+        .flat_map(|p| {
+            let q = map(*p).clamp(Vec4::ZERO, Vec4::ONE) * 255.0 + Vec4::splat(0.5);
+            [q.x as u8, q.y as u8, q.z as u8, 255]
+        })
+        .collect()
+}
+
+/// A depth buffer as a picture: covered depths stretched over the false-colour ramp (near
+/// red, far blue), cleared pixels black.
+pub fn depth_picture(d: &protok::DepthStencilTarget) -> Vec<u8> {
+    let z = d.read_depth();
+    let covered = z.iter().copied().filter(|v| *v < 1.0);
+    let (lo, hi) = covered.fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), v| {
+        (a.min(v), b.max(v))
+    });
+    z.iter()
+        .flat_map(|&v| {
+            if v >= 1.0 {
+                return [0, 0, 0, 255];
+            }
+            let c = protok_scene::debug::heat(1.0 - (v - lo) / (hi - lo).max(1e-9)) * 255.0;
+            [c.x as u8, c.y as u8, c.z as u8, 255]
+        })
+        .collect()
+}
+
+/// A stencil buffer in false colour: 0 black, other values along the ramp (1 blue .. the
+/// largest value red).
+pub fn stencil_picture(d: &protok::DepthStencilTarget) -> Vec<u8> {
+    let s = d.read_stencil();
+    let max = s.iter().copied().max().unwrap_or(0).max(1) as f32;
+    s.iter()
+        .flat_map(|&v| {
+            if v == 0 {
+                return [0, 0, 0, 255];
+            }
+            let c = protok_scene::debug::heat(v as f32 / max) * 255.0;
+            [c.x as u8, c.y as u8, c.z as u8, 255]
+        })
+        .collect()
+}
+
+fn save_rgba8(path: &Path, w: u32, h: u32, rgba: &[u8]) -> Result<(), String> {
+    write_atomically(path, |tmp| {
+        protok::resources::target::save_png_rgba8(tmp, w, h, rgba).map_err(|e| e.to_string())
+    })
+}
+
+/// The effect's report of a frame as JSON: passes with their programs, targets and
+/// counters, and the übershader's variant use.
+pub fn effect_summary(fx: &protok_fx::EffectRunner, frame: &protok_fx::Frame) -> serde_json::Value {
+    let passes: Vec<serde_json::Value> = frame
+        .passes
+        .iter()
+        .map(|p| {
+            let mut j = PassReport {
+                name: p.name.clone(),
+                draws: p.draws as usize,
+                stats: p.stats,
+                ms: p.seconds * 1000.0,
+            }
+            .json();
+            j["programs"] = serde_json::json!(p.programs);
+            j["writes"] = serde_json::json!(p.writes);
+            j["reads"] = serde_json::json!(p.reads);
+            j
+        })
+        .collect();
+    let used: serde_json::Map<String, serde_json::Value> = fx
+        .variants
+        .used
+        .iter()
+        .map(|(k, n)| (protok_fx::variants::flag_names(*k), serde_json::json!(n)))
+        .collect();
+    serde_json::json!({
+        "effect": fx.effect().name,
+        "technique": fx.technique().name,
+        "passes": passes,
+        "variants": {
+            "compiled": fx.variants.compiled(),
+            "used": used,
+            "cache_hits": fx.variants.hits,
+            "cache_misses": fx.variants.misses,
+            "switches": fx.variants.switches,
+        },
+    })
+}
+
+/// `protok inspect --effect`: the final picture, every target the effect declares
+/// (G-buffers, shadow maps), the frame's depth and stencil in false colour, and
+/// summary.json listing the passes.
+pub fn inspect_effect(
+    scene_name: &str,
+    size: (u32, u32),
+    dir: &Path,
+    threads: usize,
+    choice: &crate::render_cmd::EffectChoice,
+) -> Result<Vec<String>, String> {
+    let registry = protok_fx::Registry::with_builtin();
+    let mut fx = crate::render_cmd::prepare_effect(choice, &registry)?;
+    let scene = load_scene(scene_name)?;
+    let device = Device::new(threads).map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(dir)
+        .map_err(|e| format!("{}: cannot create directory: {e}", dir.display()))?;
+    let frame = fx
+        .render(
+            &device,
+            &registry,
+            &scene,
+            &scene.default_camera(),
+            &FrameSettings {
+                width: size.0,
+                height: size.1,
+                ssaa: 1,
+            },
+        )
+        .map_err(|e| e.to_string())?;
+    let mut files = vec!["final.png".to_string()];
+    save(&frame.image, &dir.join("final.png"))?;
+    for t in fx.written_targets() {
+        let name = format!("target_{t}.png");
+        match fx.target(t) {
+            Some(protok_fx::TargetView::Color(c)) => save_rgba8(
+                &dir.join(&name),
+                c.width(),
+                c.height(),
+                &target_picture(t, c),
+            )?,
+            Some(protok_fx::TargetView::Depth(d)) => {
+                save_rgba8(&dir.join(&name), d.width(), d.height(), &depth_picture(d))?
+            }
+            None => continue,
+        }
+        files.push(name);
+    }
+    if let Some(d) = fx.frame_depth() {
+        save_rgba8(
+            &dir.join("frame_depth.png"),
+            d.width(),
+            d.height(),
+            &depth_picture(d),
+        )?;
+        save_rgba8(
+            &dir.join("frame_stencil.png"),
+            d.width(),
+            d.height(),
+            &stencil_picture(d),
+        )?;
+        files.push("frame_depth.png".into());
+        files.push("frame_stencil.png".into());
+    }
+    let mut summary = effect_summary(&fx, &frame);
+    summary["scene"] = serde_json::json!(scene.name);
+    summary["width"] = serde_json::json!(size.0);
+    summary["height"] = serde_json::json!(size.1);
+    summary["threads"] = serde_json::json!(device.threads());
+    summary["pictures"] = serde_json::json!(files);
+    let text = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
+    write_atomically(&dir.join("summary.json"), |tmp| {
+        std::fs::write(tmp, text).map_err(|e| format!("{}: {e}", tmp.display()))
+    })?;
+    Ok(files)
 }

@@ -2,8 +2,8 @@
 use clap::{Parser, Subcommand};
 use protok::Device;
 use protok_cli::bench::{self, BenchOptions, WORKLOADS};
-use protok_cli::render_cmd;
 use protok_cli::trace::Trace;
+use protok_cli::{lights_bench, render_cmd};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -87,9 +87,22 @@ enum Command {
     },
     /// Every pass of one frame as pictures (final, depth, normals, albedo, overdraw, mip
     /// level, quad utilisation, wireframe) plus summary.json with the pipeline counters.
+    ///
+    /// With --effect, the effect's passes instead: the final picture, every target it
+    /// declares (G-buffers...), the frame's depth and stencil in false colour, and
+    /// summary.json listing each pass with its programs, targets and counters.
     Inspect {
         /// A built-in scene or a .gltf, .glb or .obj file. Default: shapes.
         scene: Option<String>,
+        /// Inspect this effect's frame (a built-in effect or an effect file).
+        #[arg(long, value_name = "NAME")]
+        effect: Option<String>,
+        /// The effect's technique.
+        #[arg(long, value_name = "NAME", requires = "effect")]
+        technique: Option<String>,
+        /// Set an effect parameter (repeatable).
+        #[arg(long = "set", value_name = "NAME=VALUE", requires = "effect")]
+        sets: Vec<String>,
         /// Output directory.
         #[arg(long, default_value = "inspect")]
         out: PathBuf,
@@ -121,6 +134,26 @@ enum Command {
         /// Save each workload's last frame as DIR/NAME.png.
         #[arg(long, value_name = "DIR")]
         save: Option<PathBuf>,
+    },
+    /// Time the four many-light strategies (übershader variants, dynamic branching,
+    /// multi-pass, deferred) on the many_lights scene for 1, 4, 16, 64 and 256 lights, and
+    /// the cost of an übershader variant switch.
+    BenchLights {
+        /// Light counts (comma-separated).
+        #[arg(long, default_value = "1,4,16,64,256")]
+        lights: String,
+        /// Frame size.
+        #[arg(long, default_value = "960x540", value_name = "WxH")]
+        size: String,
+        /// Timed frames per measurement.
+        #[arg(long, default_value_t = 3)]
+        frames: usize,
+        /// Worker threads (0 = all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Print JSON lines.
+        #[arg(long)]
+        json: bool,
     },
     /// Render a draw-call trace (JSON, format version 1) to a PNG.
     Replay {
@@ -214,13 +247,26 @@ fn run(cli: Cli) -> Result<(), String> {
         }
         Command::Inspect {
             scene,
+            effect,
+            technique,
+            sets,
             out,
             size,
             threads,
         } => {
             let size = render_cmd::parse_size(&size)?;
             let scene = scene.unwrap_or_else(|| protok_scene::builtin::DEFAULT_SCENE.to_string());
-            protok_cli::gallery::inspect(&scene, size, &out, threads)?;
+            match effect {
+                Some(name) => {
+                    let choice = render_cmd::EffectChoice {
+                        name,
+                        technique,
+                        sets,
+                    };
+                    protok_cli::gallery::inspect_effect(&scene, size, &out, threads, &choice)?;
+                }
+                None => protok_cli::gallery::inspect(&scene, size, &out, threads)?,
+            }
             eprintln!("protok: passes of '{scene}' in {}", out.display());
             Ok(())
         }
@@ -282,6 +328,59 @@ fn run(cli: Cli) -> Result<(), String> {
                     let p = dir.join(format!("{n}.png"));
                     r.image.save_png(&p).map_err(|e| e.to_string())?;
                 }
+            }
+            Ok(())
+        }
+        Command::BenchLights {
+            lights,
+            size,
+            frames,
+            threads,
+            json,
+        } => {
+            let size = render_cmd::parse_size(&size)?;
+            let counts: Vec<usize> = lights
+                .split(',')
+                .map(|s| match s.trim().parse::<usize>() {
+                    Ok(n) if (1..=4096).contains(&n) => Ok(n),
+                    _ => Err(format!(
+                        "lights '{lights}': expected comma-separated counts in 1..=4096"
+                    )),
+                })
+                .collect::<Result<_, _>>()?;
+            let device = Device::new(threads).map_err(|e| e.to_string())?;
+            let t = device.threads();
+            if !json {
+                println!(
+                    "{:<10} {:>6} {:>11} {:>7} {:>12}",
+                    "strategy", "lights", "ms/frame", "draws", "fragments"
+                );
+            }
+            lights_bench::sweep(&device, &counts, size, frames, |r| {
+                if json {
+                    println!("{}", r.json(size.0, size.1, t));
+                } else {
+                    println!(
+                        "{:<10} {:>6} {:>11.2} {:>7} {:>12}",
+                        r.strategy, r.lights, r.median_ms, r.draws, r.fragments_shaded
+                    );
+                }
+            })?;
+            let registry = protok_fx::Registry::with_builtin();
+            let (same, alt, switches, us) =
+                lights_bench::variant_switch_cost(&device, &registry, frames.max(5))?;
+            if json {
+                println!(
+                    "{}",
+                    serde_json::json!({"name": "variant_switch", "renderer": "protok", "threads": t,
+                        "variants_compiled": protok_fx::variants::flags::VARIANTS,
+                        "one_variant_ms": same, "alternating_ms": alt, "switches_per_frame": switches, "us_per_switch": us})
+                );
+            } else {
+                println!(
+                    "übershader: {} variants compiled; 1000 draws: {same:.2} ms with one variant, {alt:.2} ms alternating two ({switches} switches): {us:.2} µs per switch",
+                    protok_fx::variants::flags::VARIANTS
+                );
             }
             Ok(())
         }

@@ -111,14 +111,31 @@ fn help_for_the_command_and_each_subcommand() {
     for sub in ["render", "scenes", "bench", "replay"] {
         assert!(text.contains(sub), "--help lists {sub}:\n{text}");
     }
-    for sub in ["render", "scenes", "bench", "replay"] {
+    for sub in [
+        "render",
+        "scenes",
+        "bench",
+        "bench-lights",
+        "replay",
+        "effects",
+        "inspect",
+        "gallery",
+    ] {
         let o = ok(&[sub, "--help"]);
         let t = stdout(&o);
         assert!(t.contains("Usage"), "{sub} --help:\n{t}");
     }
     let t = stdout(&ok(&["render", "--help"]));
     for flag in [
-        "--size", "--ssaa", "--frames", "--shard", "--camera", "--out",
+        "--size",
+        "--ssaa",
+        "--frames",
+        "--shard",
+        "--camera",
+        "--out",
+        "--effect",
+        "--technique",
+        "--set",
     ] {
         assert!(t.contains(flag), "render --help documents {flag}");
     }
@@ -644,4 +661,262 @@ fn gallery_writes_every_scene_and_an_index() {
     }
     assert!(html.contains("ms per frame"));
     assert!(!files.iter().any(|f| f.contains(".partial")), "{files:?}");
+}
+
+// ---------------------------------------------------------------------------------------
+// Effects.
+// ---------------------------------------------------------------------------------------
+
+#[test]
+fn effects_lists_effects_techniques_and_annotated_parameters() {
+    let t = stdout(&ok(&["effects"]));
+    for name in ["standard", "phong", "blinn_phong", "gooch", "many_lights"] {
+        assert!(t.contains(&format!("{name} — ")), "{name} listed:\n{t}");
+    }
+    for line in [
+        "technique silhouette",
+        "technique deferred",
+        "pass lighting: fullscreen/deferred_lighting draw Fullscreen writes [frame] reads [albedo, normal, position, specular]",
+        "pass lights: standard/one_light draw Opaque per light",
+        "\"Warm tone\", widget color, group Tones",
+        "range 1..256, step 1",
+        "vertex programs:",
+        "fragment programs:",
+    ] {
+        assert!(t.contains(line), "listing has {line:?}:\n{t}");
+    }
+    let one = stdout(&ok(&["effects", "gooch"]));
+    assert!(
+        one.starts_with("gooch — ") && !one.contains("phong — "),
+        "{one}"
+    );
+    let e = fails(&["effects", "gouch"]);
+    assert!(
+        e.starts_with("protok: unknown effect `gouch`; the built-in effects are: standard, phong"),
+        "{e}"
+    );
+}
+
+#[test]
+fn render_with_an_effect_a_technique_and_parameters() {
+    let dir = TempDir::new("effect");
+    let a = dir.s("a.png");
+    ok(&[
+        "render", "teapot", "--effect", "gooch", "--size", "64x36", "--out", &a,
+    ]);
+    assert_eq!(png_size(&dir.path("a.png")), (64, 36));
+    let b = dir.s("b.png");
+    ok(&[
+        "render",
+        "teapot",
+        "--effect",
+        "gooch",
+        "--technique",
+        "plain",
+        "--set",
+        "warm=1,0,0",
+        "--set",
+        "cool=0,0,1",
+        "--size",
+        "64x36",
+        "--out",
+        &b,
+    ]);
+    let (ia, ib) = (
+        image::open(&a).unwrap().to_rgb8(),
+        image::open(&b).unwrap().to_rgb8(),
+    );
+    assert_ne!(ia.as_raw(), ib.as_raw(), "parameters change the picture");
+    // The built-in scene by default, and an effect file from disk.
+    let file = dir.s("mine.fx.toml");
+    std::fs::write(&file, "[effect]\nname = \"mine\"\n[[technique]]\nname = \"t\"\n[[technique.pass]]\nname = \"p\"\nfragment = \"vertex_color\"\n").unwrap();
+    ok(&[
+        "render",
+        "--effect",
+        &file,
+        "--size",
+        "32x18",
+        "--out",
+        &dir.s("c.png"),
+    ]);
+    ok(&[
+        "render",
+        "--effect",
+        "many_lights",
+        "--technique",
+        "deferred",
+        "--size",
+        "32x18",
+        "--out",
+        &dir.s("d.png"),
+    ]);
+}
+
+#[test]
+fn effect_errors_are_one_line() {
+    let dir = TempDir::new("effect-errors");
+    let out = dir.s("x.png");
+    let e = fails(&["render", "--effect", "nope", "--out", &out]);
+    assert!(e.contains("unknown effect `nope`"), "{e}");
+    let e = fails(&[
+        "render",
+        "--effect",
+        "gooch",
+        "--technique",
+        "fancy",
+        "--out",
+        &out,
+    ]);
+    assert_eq!(
+        e,
+        "protok: effect `gooch` has no technique `fancy`; its techniques are: silhouette, plain"
+    );
+    let e = fails(&[
+        "render", "--effect", "gooch", "--set", "warmth=1", "--out", &out,
+    ]);
+    assert!(
+        e.starts_with(
+            "protok: effect `gooch` has no parameter `warmth`; its parameters are: warm, cool"
+        ),
+        "{e}"
+    );
+    let e = fails(&[
+        "render",
+        "--effect",
+        "gooch",
+        "--set",
+        "alpha=yes",
+        "--out",
+        &out,
+    ]);
+    assert_eq!(
+        e,
+        "protok: parameter `alpha` (float): cannot read `yes`: expected 1 comma-separated numbers"
+    );
+    let e = fails(&[
+        "render", "--effect", "gooch", "--set", "alpha", "--out", &out,
+    ]);
+    assert_eq!(e, "protok: `alpha` is not of the form name=value");
+    let bad = dir.s("bad.fx.toml");
+    std::fs::write(&bad, "[effect]\nname = \"bad\"\n[[technique]]\nname = \"t\"\n[[technique.pass]]\nname = \"p\"\nfragment = \"nope\"\n").unwrap();
+    let e = fails(&["render", "--effect", &bad, "--out", &out]);
+    assert!(
+        e.starts_with(&format!(
+            "protok: {bad}:7:12: unknown fragment program `nope`; the registered ones are:"
+        )),
+        "{e}"
+    );
+    // --technique and --set need --effect: a usage error.
+    assert_eq!(
+        protok(&["render", "--technique", "plain"]).status.code(),
+        Some(2)
+    );
+    assert!(!Path::new(&out).exists());
+}
+
+#[test]
+fn inspect_of_a_deferred_frame_lists_its_passes_and_gbuffers() {
+    let dir = TempDir::new("inspect-deferred");
+    let out = dir.s("i");
+    ok(&[
+        "inspect",
+        "many_lights",
+        "--effect",
+        "many_lights",
+        "--technique",
+        "deferred",
+        "--size",
+        "64x36",
+        "--out",
+        &out,
+    ]);
+    let files = files_in(&dir.path("i"));
+    for f in [
+        "final.png",
+        "target_albedo.png",
+        "target_normal.png",
+        "target_position.png",
+        "target_specular.png",
+        "frame_depth.png",
+        "frame_stencil.png",
+        "summary.json",
+    ] {
+        assert!(files.contains(&f.to_string()), "{f} in {files:?}");
+    }
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path("i/summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(j["effect"], "many_lights");
+    assert_eq!(j["technique"], "deferred");
+    let names: Vec<&str> = j["passes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["gbuffer", "lighting", "transparent"]);
+    assert_eq!(j["passes"][0]["writes"][1], "albedo");
+    assert_eq!(j["passes"][1]["reads"][0], "albedo");
+    assert_eq!(j["passes"][1]["programs"], "fullscreen/deferred_lighting");
+    assert!(j["passes"][0]["fragments_shaded"].as_u64().unwrap() > 0);
+    // The übershader technique reports its variants.
+    let out2 = dir.s("u");
+    ok(&[
+        "inspect",
+        "many_lights",
+        "--effect",
+        "many_lights",
+        "--technique",
+        "uber",
+        "--size",
+        "32x18",
+        "--out",
+        &out2,
+    ]);
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path("u/summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(j["variants"]["compiled"], 64);
+    assert!(
+        j["variants"]["used"]["diffuse_map+normal_map"]
+            .as_u64()
+            .unwrap()
+            > 0,
+        "{}",
+        j["variants"]
+    );
+}
+
+#[test]
+fn inspect_shows_a_depth_target_such_as_a_shadow_map() {
+    let dir = TempDir::new("inspect-depth-target");
+    let fx = dir.s("depth.fx.toml");
+    std::fs::write(
+        &fx,
+        "[effect]\nname = \"depth_first\"\n\n[[target]]\nname = \"shadow_map\"\nformat = \"d32\"\nsize = [128, 128]\n\n\
+         [[parameter]]\nname = \"ambient\"\ntype = \"color\"\n\n\
+         [[technique]]\nname = \"t\"\n\n[[technique.pass]]\nname = \"depth\"\ndepth = \"shadow_map\"\n\n\
+         [[technique.pass]]\nname = \"shade\"\nfragment = \"standard\"\n",
+    )
+    .unwrap();
+    let out = dir.s("i");
+    ok(&[
+        "inspect", "teapot", "--effect", &fx, "--size", "64x36", "--out", &out,
+    ]);
+    let files = files_in(&dir.path("i"));
+    assert!(
+        files.contains(&"target_shadow_map.png".to_string()),
+        "{files:?}"
+    );
+    assert_eq!(png_size(&dir.path("i/target_shadow_map.png")), (128, 128));
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path("i/summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(j["passes"][0]["programs"], "standard/depth-only");
+    assert_eq!(j["passes"][0]["writes"][0], "shadow_map");
+    // The depth picture is not blank: the teapot is nearer than the clear depth somewhere.
+    let img = image::open(dir.path("i/target_shadow_map.png"))
+        .unwrap()
+        .to_rgb8();
+    assert!(img.pixels().any(|p| p.0 != [0, 0, 0]));
 }

@@ -84,6 +84,11 @@ pub const BUILTIN_EFFECTS: &[(&str, &str, &str)] = &[
         "many_lights.fx.toml",
         include_str!("../effects/many_lights.fx.toml"),
     ),
+    (
+        "shadows",
+        "shadows.fx.toml",
+        include_str!("../effects/shadows.fx.toml"),
+    ),
 ];
 
 /// The built-in include files: (file name, text).

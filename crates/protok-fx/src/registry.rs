@@ -88,6 +88,8 @@ pub struct VertexContext<'a> {
     pub material: &'a Material,
     /// Seconds of animation time.
     pub time: f32,
+    /// The scene's bounds (min, max), for fitting light frusta.
+    pub scene_bounds: (Vec3, Vec3),
 }
 
 type MakeVertex = dyn Fn(&VertexContext) -> Box<dyn VertexStage> + Send + Sync;
@@ -248,6 +250,8 @@ pub struct PassDraw<'a, 'b> {
     pub view_projection: Mat4,
     /// The scene's background colour.
     pub background: Vec4,
+    /// The scene's bounds (min, max).
+    pub scene_bounds: (Vec3, Vec3),
     /// The targets the pass reads, in slot order.
     pub inputs: &'a [Input<'a>],
     /// Übershader variant selection, cached per material.

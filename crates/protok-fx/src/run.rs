@@ -8,7 +8,7 @@ use crate::programs::fullscreen_triangle;
 use crate::registry::{Input, PassDraw, Registry, VertexContext};
 use crate::variants::VariantCache;
 use crate::{Error, Result};
-use glam::Vec4;
+use glam::{Vec3, Vec4};
 use protok::{
     ColorFormat, ColorSpace, ColorTarget, CullMode, DepthFormat, DepthOnly, DepthStencilTarget,
     Device, DrawStats, RenderTargets, Texture,
@@ -134,6 +134,30 @@ impl EffectRunner {
         }
     }
 
+    /// The declared targets the chosen technique writes, in declaration order.
+    pub fn written_targets(&self) -> Vec<&str> {
+        let t = self.technique();
+        self.effect
+            .targets
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| {
+                t.passes.iter().any(|p| {
+                    p.color.contains(&TargetRef::Named(*i)) || p.depth == Some(TargetRef::Named(*i))
+                })
+            })
+            .map(|(_, d)| d.name.as_str())
+            .collect()
+    }
+
+    /// The frame's depth-stencil buffer after the last frame (at the supersampled size).
+    pub fn frame_depth(&self) -> Option<&DepthStencilTarget> {
+        match self.slots.get(1)?.as_ref()? {
+            Slot::Depth(d) => Some(d),
+            Slot::Color(_) => None,
+        }
+    }
+
     fn resolve_textures(&mut self) -> Result<()> {
         self.textures.clear();
         for d in self.params.decls() {
@@ -231,6 +255,9 @@ impl EffectRunner {
         let view_projection = camera.projection_matrix(aspect) * view;
         let eye = camera.eye();
         let lights = scene_lights(scene, camera);
+        let scene_bounds = scene
+            .bounds()
+            .unwrap_or((Vec3::splat(-1.0), Vec3::splat(1.0)));
         let order = draw_order(scene, view);
         let default_material = Material::default();
         let fullscreen = fullscreen_triangle();
@@ -380,6 +407,7 @@ impl EffectRunner {
                             lights: &lights,
                             material,
                             time: self.time,
+                            scene_bounds,
                         });
                         let (vertices, indices): (&[StdVertex], &[u32]) = match inst {
                             Some(i) => (
@@ -400,6 +428,7 @@ impl EffectRunner {
                             eye,
                             view_projection,
                             background: scene.background,
+                            scene_bounds,
                             inputs: &inputs,
                             variants: &mut self.variants,
                             targets: &mut targets,

@@ -3,10 +3,10 @@
 //! switches and multiple compilation), and the same source run with the switches as
 //! run-time values (dynamic branching).
 //!
-//! [`eval_surface`] is the one source. [`UberFs<F>`](UberFs) calls it with a constant `F`:
-//! the compiler removes the untaken branches and inlines the rest into the rasterizer, one
-//! machine-code copy per combination, and its light loops run per light type (no branch
-//! on the type inside a loop). [`DynamicFs`] calls it with the material's switches read at
+//! [`eval_surface`] is the one source. [`variant::<F>`](variant) calls it with a constant
+//! `F`: the compiler removes the untaken branches, one machine-code copy per combination
+//! ([`VARIANT_TABLE`]), and its light loops run per light type (no branch on the type
+//! inside a loop); [`UberFs`] calls the selected variant per fragment. [`DynamicFs`] calls it with the material's switches read at
 //! run time and branches on each light's type.
 use crate::lighting::{blinn_phong, Light, LightType, Surface};
 use glam::{Vec3, Vec4};
@@ -219,36 +219,68 @@ impl<'a> LightsByType<'a> {
     }
 }
 
-/// Übershader variant `F` (a combination of [`flags`]).
-pub struct UberFs<'a, const F: u32> {
+/// What every variant reads.
+#[derive(Clone, Copy)]
+pub struct UberState<'a> {
     /// Surface inputs.
     pub inputs: SurfaceInputs<'a>,
     /// Lights by type.
     pub lights: LightsByType<'a>,
 }
 
-impl<const F: u32> FragmentShader for UberFs<'_, F> {
+/// A compiled variant: the fragment program with its switches fixed.
+pub type VariantFn = fn(&UberState, &Fragment<StdVaryings>) -> Option<Vec4>;
+
+/// Variant `F` (a combination of [`flags`]): `eval_surface` with constant switches, the
+/// light loops per light type (no branch on the type inside a loop).
+#[inline(never)]
+pub fn variant<const F: u32>(s: &UberState, f: &Fragment<StdVaryings>) -> Option<Vec4> {
+    let (surf, view) = eval_surface(f, F, &s.inputs)?;
+    let p = f.varyings().world;
+    let mut c = surf.base;
+    for l in s.lights.directional {
+        let (d, r) = l.incident_directional();
+        c += blinn_phong(&surf, view, d, r);
+    }
+    for l in s.lights.point {
+        let (d, r) = l.incident_point(p);
+        c += blinn_phong(&surf, view, d, r);
+    }
+    for l in s.lights.spot {
+        let (d, r) = l.incident_spot(p);
+        c += blinn_phong(&surf, view, d, r);
+    }
+    Some(c.extend(surf.alpha))
+}
+
+macro_rules! variant_table {
+    ($($k:literal)*) => { [$(variant::<$k> as VariantFn),*] };
+}
+
+/// Every compiled variant, indexed by its switches.
+pub const VARIANT_TABLE: [VariantFn; flags::VARIANTS] = variant_table!(
+    0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31
+    32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61
+    62 63
+);
+
+/// The übershader as the rasterizer sees it: the selected variant, called per fragment
+/// (like a GPU's bound shader binary). `ALPHA_TEST` tells the merge stage whether the
+/// variant may discard.
+pub struct UberFs<'a, const ALPHA_TEST: bool> {
+    /// Inputs of the variant.
+    pub state: UberState<'a>,
+    /// The variant.
+    pub variant: VariantFn,
+}
+
+impl<const ALPHA_TEST: bool> FragmentShader for UberFs<'_, ALPHA_TEST> {
     type Varyings = StdVaryings;
     type Output = Vec4;
-    const MAY_DISCARD: bool = F & flags::ALPHA_TEST != 0;
-    #[inline]
+    const MAY_DISCARD: bool = ALPHA_TEST;
+    #[inline(always)]
     fn shade(&self, f: &Fragment<StdVaryings>) -> Option<Vec4> {
-        let (s, view) = eval_surface(f, F, &self.inputs)?;
-        let p = f.varyings().world;
-        let mut c = s.base;
-        for l in self.lights.directional {
-            let (d, r) = l.incident_directional();
-            c += blinn_phong(&s, view, d, r);
-        }
-        for l in self.lights.point {
-            let (d, r) = l.incident_point(p);
-            c += blinn_phong(&s, view, d, r);
-        }
-        for l in self.lights.spot {
-            let (d, r) = l.incident_spot(p);
-            c += blinn_phong(&s, view, d, r);
-        }
-        Some(c.extend(s.alpha))
+        (self.variant)(&self.state, f)
     }
 }
 

@@ -130,7 +130,7 @@ fn unknown_programs_list_the_registered_ones() {
     );
     let s = err_at(&format!("{HEAD}[[technique]]\nname = \"m\"\n[[technique.pass]]\nname = \"p\"\nvertex = \"nope\"\n"), 7, 10);
     assert!(
-        s.contains("unknown vertex program `nope`") && s.contains("gouraud, standard"),
+        s.contains("unknown vertex program `nope`") && s.contains("gouraud, light_view, standard"),
         "{s}"
     );
 }

@@ -31,7 +31,7 @@ pub const MANY_LIGHTS_DEFAULT: usize = 16;
 /// (three spots to every point light beyond the first four) spread over the grid.
 pub fn many_lights(count: usize) -> Scene {
     let mut s = Scene {
-        name: format!("many_lights_{count}"),
+        name: "many_lights".into(),
         background: Vec4::new(0.02, 0.02, 0.03, 1.0),
         ..Scene::default()
     };

@@ -1,12 +1,17 @@
 //! The built-in programs: the standard material, Phong, Blinn-Phong, Gouraud, Gooch,
-//! edges, the übershader and its dynamic twin, multi-pass and deferred lighting.
+//! edges, the übershader and its dynamic twin, multi-pass and deferred lighting, shadow
+//! maps.
 //!
 //! Every program reads standard vertices ([`StdVertex`]) and writes or reads standard
 //! varyings ([`StdVaryings`]), so any vertex program combines with any fragment program.
+pub mod shadow;
+
 use crate::lighting::{blinn_phong, blinn_phong_terms, gooch, phong_terms, Light, Surface};
 use crate::param::{ParamType, Params};
 use crate::registry::{PassDraw, ProgramInfo, Registry, VertexContext, VertexStage};
-use crate::variants::{eval_surface, DynamicFs, LightsByType, SurfaceInputs, UberFs};
+use crate::variants::{
+    eval_surface, flags, DynamicFs, LightsByType, SurfaceInputs, UberFs, UberState, VARIANT_TABLE,
+};
 use crate::Result;
 use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
 use protok::{DrawStats, Fragment, FragmentShader, VertexIds, VertexOutput};
@@ -403,23 +408,19 @@ impl FragmentShader for DeferredLightingFs<'_> {
     }
 }
 
-macro_rules! uber_dispatch {
-    ($($k:literal)*) => {
-        /// Draws with übershader variant `key` (one arm per compiled variant).
-        fn draw_uber(d: &mut PassDraw, key: u32) -> Result<DrawStats> {
-            let inputs = surface_inputs(d)?;
-            let lights = LightsByType::split(d.lights);
-            match key {
-                $($k => d.draw(&UberFs::<$k> { inputs, lights }),)*
-                // Keys are 6 bits; anything else runs the same source with run-time switches.
-                _ => d.draw(&DynamicFs { inputs, flags: key, lights: d.lights }),
-            }
-        }
+/// Draws with übershader variant `key`.
+fn draw_uber(d: &mut PassDraw, key: u32) -> Result<DrawStats> {
+    let state = UberState {
+        inputs: surface_inputs(d)?,
+        lights: LightsByType::split(d.lights),
     };
+    let variant = VARIANT_TABLE[key as usize % VARIANT_TABLE.len()];
+    if key & flags::ALPHA_TEST != 0 {
+        d.draw(&UberFs::<true> { state, variant })
+    } else {
+        d.draw(&UberFs::<false> { state, variant })
+    }
 }
-
-uber_dispatch!(0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31
-    32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63);
 
 const SURFACE_PARAMS: [(&str, ParamType); 4] = [
     ("ambient", ParamType::Color),
@@ -644,4 +645,53 @@ pub fn register(r: &mut Registry) {
             d.draw(&fs)
         },
     );
+    r.register_vertex(
+        "light_view",
+        ProgramInfo::new("positions into the shadow light's clip space (shadow-map pass)")
+            .param("shadow_light", ParamType::Int),
+        |c: &VertexContext| shadow::LightViewVs {
+            world: c.world,
+            light_view_projection: shadow_light(c.params, c.lights)
+                .and_then(|l| shadow::light_view_projection(l, c.scene_bounds))
+                .unwrap_or(Mat4::ZERO),
+        },
+    );
+    r.register_fragment(
+        "shadowed",
+        surface_info("the surface model with a shadow map: points the map hides from the shadow light get constant light only")
+            .param("shadow_light", ParamType::Int)
+            .param("shadow_bias", ParamType::Float)
+            .param("pcf_radius", ParamType::Int)
+            .param("pcf", ParamType::Bool)
+            .inputs(1),
+        |d| {
+            let flags = crate::variants::material_flags(d.material, uses_env(d));
+            let map = d.depth_input(0)?;
+            let index = d.params.int("shadow_light");
+            let shadow = shadow_light(d.params, d.lights).and_then(|l| {
+                shadow::light_view_projection(l, d.scene_bounds).map(|vp| shadow::ShadowMap {
+                    map,
+                    light_view_projection: vp,
+                    light: index as usize,
+                    bias: d.params.float("shadow_bias"),
+                    pcf_radius: d.params.int("pcf_radius"),
+                    sampler: shadow::shadow_sampler(d.params.bool("pcf")),
+                })
+            });
+            let fs = shadow::ShadowedFs {
+                inputs: surface_inputs(d)?,
+                flags,
+                lights: d.lights,
+                shadow,
+            };
+            d.draw(&fs)
+        },
+    );
+}
+
+/// The light the `shadow_light` parameter selects (an index into the sorted lights).
+fn shadow_light<'a>(p: &Params, lights: &'a [Light]) -> Option<&'a Light> {
+    usize::try_from(p.int("shadow_light"))
+        .ok()
+        .and_then(|i| lights.get(i))
 }

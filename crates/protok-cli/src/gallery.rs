@@ -294,6 +294,18 @@ pub const GALLERY_EFFECTS: &[(&str, &str, &str, &str)] = &[
         "many_lights",
         "the same by deferred shading: G-buffers, then one full-screen lighting pass",
     ),
+    (
+        "shadows",
+        "pcf",
+        "teapot",
+        "a 2048² shadow map from the sun: a depth pass from the light, then a filtered comparison",
+    ),
+    (
+        "shadows",
+        "no_bias",
+        "shapes",
+        "the same without a slope-scaled depth bias in the shadow pass: shadow acne",
+    ),
 ];
 
 fn view_caption(name: &str) -> &'static str {

@@ -31,8 +31,8 @@ enum Command {
     /// frame is written as OUT_NNNN.png; --shard K/N renders only every N-th frame from the
     /// K-th (0-based), so a job array can split an animation across machines.
     Render {
-        /// A built-in scene (shapes, teapot, materials, bricks, terrain, alpha, lights) or a
-        /// .gltf, .glb or .obj file. Default: shapes.
+        /// A built-in scene (shapes, teapot, materials, bricks, terrain, alpha, lights,
+        /// many_lights) or a .gltf, .glb or .obj file. Default: shapes.
         scene: Option<String>,
         /// Output size.
         #[arg(long, default_value = "960x540", value_name = "WxH")]

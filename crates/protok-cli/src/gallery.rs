@@ -181,22 +181,9 @@ pub fn gallery(
             technique: Some(technique.to_string()),
             sets: vec![],
         };
-        let mut fx = crate::render_cmd::prepare_effect(&choice, &registry)?;
         let scene = protok_scene::builtin::scene(scene_name).map_err(|e| e.to_string())?;
         let t = Instant::now();
-        let frame = fx
-            .render(
-                &device,
-                &registry,
-                &scene,
-                &scene.default_camera(),
-                &FrameSettings {
-                    width: size.0,
-                    height: size.1,
-                    ssaa: 1,
-                },
-            )
-            .map_err(|e| e.to_string())?;
+        let (fx, frame) = effect_frame(&device, &registry, &choice, &scene, size)?;
         let ms = t.elapsed().as_secs_f64() * 1000.0;
         let file = format!("fx_{effect}_{technique}.png");
         save(&frame.image, &dir.join(&file))?;
@@ -444,6 +431,26 @@ pub fn effect_summary(fx: &protok_fx::EffectRunner, frame: &protok_fx::Frame) ->
     })
 }
 
+/// Sets up an effect and renders one frame of `scene` from its default camera.
+fn effect_frame(
+    device: &Device,
+    registry: &protok_fx::Registry,
+    choice: &crate::render_cmd::EffectChoice,
+    scene: &Scene,
+    size: (u32, u32),
+) -> Result<(protok_fx::EffectRunner, protok_fx::Frame), String> {
+    let mut fx = crate::render_cmd::prepare_effect(choice, registry)?;
+    let settings = FrameSettings {
+        width: size.0,
+        height: size.1,
+        ssaa: 1,
+    };
+    let frame = fx
+        .render(device, registry, scene, &scene.default_camera(), &settings)
+        .map_err(|e| e.to_string())?;
+    Ok((fx, frame))
+}
+
 /// `protok inspect --effect`: the final picture, every target the effect declares
 /// (G-buffers, shadow maps), the frame's depth and stencil in false colour, and
 /// summary.json listing the passes.
@@ -455,24 +462,11 @@ pub fn inspect_effect(
     choice: &crate::render_cmd::EffectChoice,
 ) -> Result<Vec<String>, String> {
     let registry = protok_fx::Registry::with_builtin();
-    let mut fx = crate::render_cmd::prepare_effect(choice, &registry)?;
     let scene = load_scene(scene_name)?;
     let device = Device::new(threads).map_err(|e| e.to_string())?;
     std::fs::create_dir_all(dir)
         .map_err(|e| format!("{}: cannot create directory: {e}", dir.display()))?;
-    let frame = fx
-        .render(
-            &device,
-            &registry,
-            &scene,
-            &scene.default_camera(),
-            &FrameSettings {
-                width: size.0,
-                height: size.1,
-                ssaa: 1,
-            },
-        )
-        .map_err(|e| e.to_string())?;
+    let (fx, frame) = effect_frame(&device, &registry, choice, &scene, size)?;
     let mut files = vec!["final.png".to_string()];
     save(&frame.image, &dir.join("final.png"))?;
     for t in fx.written_targets() {

@@ -1,6 +1,7 @@
 //! `protok bench-lights`: the cost of the four many-light strategies (übershader variants,
 //! dynamic branching, multi-pass, deferred) for a range of light counts on the
 //! `many_lights` scene, and the cost of an übershader variant switch.
+use crate::bench::median;
 use protok::Device;
 use protok_fx::{builtin_effect, Capabilities, EffectRunner, Registry};
 use protok_scene::builtin::many_lights;
@@ -54,15 +55,6 @@ impl LightsResult {
     }
 }
 
-fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(|a, b| a.total_cmp(b));
-    if v.is_empty() {
-        0.0
-    } else {
-        v[v.len() / 2]
-    }
-}
-
 /// Times `frames` frames (after one warm-up) of `strategy` on `scene`.
 pub fn time_strategy(
     device: &Device,
@@ -96,7 +88,7 @@ pub fn time_strategy(
     Ok(LightsResult {
         strategy: strategy.to_string(),
         lights: scene.lights.len(),
-        median_ms: median(&mut times),
+        median_ms: median(&times),
         min_ms,
         draws: last.passes.iter().map(|p| p.draws).sum(),
         fragments_shaded: last.stats.raster.fragments_shaded,
@@ -169,7 +161,7 @@ pub fn variant_switch_cost(
         if alternate {
             switches = (fx.variants.switches - before) / times.len() as u64;
         }
-        out[k] = median(&mut times);
+        out[k] = median(&times);
     }
     let per_switch_us = (out[1] - out[0]) * 1000.0 / switches.max(1) as f64;
     Ok((out[0], out[1], switches, per_switch_us))

@@ -638,40 +638,6 @@ fn read_blend(src: &Src, v: &Spanned<Value>) -> Result<Option<Option<BlendState>
             }
         }),
         Value::Table(t) => {
-            let get =
-                |key: &str, def: &str, table: &[(&str, BlendFactor)]| -> Result<BlendFactor> {
-                    let s = match t.get(key) {
-                        None => def.to_string(),
-                        Some(Value::String(s)) => s.clone(),
-                        Some(_) => {
-                            return Err(src.err(v.span(), format!("blend `{key}` must be a string")))
-                        }
-                    };
-                    table
-                        .iter()
-                        .find(|(n, _)| *n == s)
-                        .map(|(_, f)| *f)
-                        .ok_or_else(|| {
-                            let names: Vec<&str> = table.iter().map(|(n, _)| *n).collect();
-                            src.err(v.span(), one_of(&format!("blend {key}"), &s, &names))
-                        })
-                };
-            let op = |key: &str| -> Result<BlendOp> {
-                let s = match t.get(key) {
-                    None => "add".to_string(),
-                    Some(Value::String(s)) => s.clone(),
-                    Some(_) => {
-                        return Err(src.err(v.span(), format!("blend `{key}` must be a string")))
-                    }
-                };
-                OPS.iter()
-                    .find(|(n, _)| *n == s)
-                    .map(|(_, f)| *f)
-                    .ok_or_else(|| {
-                        let names: Vec<&str> = OPS.iter().map(|(n, _)| *n).collect();
-                        src.err(v.span(), one_of(&format!("blend {key}"), &s, &names))
-                    })
-            };
             for k in t.keys() {
                 if !["src", "dst", "op", "src_alpha", "dst_alpha", "op_alpha"].contains(&k.as_str())
                 {
@@ -682,31 +648,42 @@ fn read_blend(src: &Src, v: &Spanned<Value>) -> Result<Option<Option<BlendState>
                 }
             }
             let color = BlendComponent {
-                src: get("src", "one", FACTORS)?,
-                dst: get("dst", "zero", FACTORS)?,
-                op: op("op")?,
+                src: blend_key(src, v, t, "src", FACTORS)?.unwrap_or(BlendFactor::One),
+                dst: blend_key(src, v, t, "dst", FACTORS)?.unwrap_or(BlendFactor::Zero),
+                op: blend_key(src, v, t, "op", OPS)?.unwrap_or(BlendOp::Add),
             };
             let alpha = BlendComponent {
-                src: if t.contains_key("src_alpha") {
-                    get("src_alpha", "one", FACTORS)?
-                } else {
-                    color.src
-                },
-                dst: if t.contains_key("dst_alpha") {
-                    get("dst_alpha", "zero", FACTORS)?
-                } else {
-                    color.dst
-                },
-                op: if t.contains_key("op_alpha") {
-                    op("op_alpha")?
-                } else {
-                    color.op
-                },
+                src: blend_key(src, v, t, "src_alpha", FACTORS)?.unwrap_or(color.src),
+                dst: blend_key(src, v, t, "dst_alpha", FACTORS)?.unwrap_or(color.dst),
+                op: blend_key(src, v, t, "op_alpha", OPS)?.unwrap_or(color.op),
             };
             Ok(Some(Some(BlendState { color, alpha })))
         }
         _ => Err(src.err(v.span(), "blend must be a mode name or a table")),
     }
+}
+
+/// The value of `key` in a blend table, looked up in `table` (`None` when absent).
+fn blend_key<T: Copy>(
+    src: &Src,
+    v: &Spanned<Value>,
+    t: &toml::Table,
+    key: &str,
+    table: &[(&str, T)],
+) -> Result<Option<T>> {
+    let s = match t.get(key) {
+        None => return Ok(None),
+        Some(Value::String(s)) => s,
+        Some(_) => return Err(src.err(v.span(), format!("blend `{key}` must be a string"))),
+    };
+    table
+        .iter()
+        .find(|(n, _)| n == s)
+        .map(|(_, f)| Some(*f))
+        .ok_or_else(|| {
+            let names: Vec<&str> = table.iter().map(|(n, _)| *n).collect();
+            src.err(v.span(), one_of(&format!("blend {key}"), s, &names))
+        })
 }
 
 fn target_ref(

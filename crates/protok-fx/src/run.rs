@@ -13,6 +13,7 @@ use protok::{
     ColorFormat, ColorSpace, ColorTarget, CullMode, DepthFormat, DepthOnly, DepthStencilTarget,
     Device, DrawStats, RenderTargets, Texture,
 };
+use protok_scene::mesh::Mesh;
 use protok_scene::render::{
     draw_order, material_pipeline, resolve, std_vertices, FrameSettings, StdVertex,
 };
@@ -78,7 +79,9 @@ pub struct EffectRunner {
     textures: BTreeMap<String, Arc<Texture>>,
     texture_sources: HashMap<String, Arc<Texture>>,
     slots: Vec<Option<Slot>>,
-    vertices: HashMap<usize, Arc<Vec<StdVertex>>>,
+    /// Standard vertices per mesh, keyed by the mesh's address; the entry holds the mesh so
+    /// the address cannot be reused by another mesh while cached.
+    vertices: HashMap<usize, (Arc<Mesh>, Vec<StdVertex>)>,
     /// Übershader variant selection and its counters.
     pub variants: VariantCache,
     /// Animation time (seconds) handed to vertex programs.
@@ -266,7 +269,7 @@ impl EffectRunner {
             let key = Arc::as_ptr(&inst.mesh) as usize;
             self.vertices
                 .entry(key)
-                .or_insert_with(|| Arc::new(std_vertices(&inst.mesh)));
+                .or_insert_with(|| (inst.mesh.clone(), std_vertices(&inst.mesh)));
         }
 
         let technique = self.effect.techniques[self.technique].clone();
@@ -411,7 +414,7 @@ impl EffectRunner {
                         });
                         let (vertices, indices): (&[StdVertex], &[u32]) = match inst {
                             Some(i) => (
-                                self.vertices[&(Arc::as_ptr(&i.mesh) as usize)].as_slice(),
+                                self.vertices[&(Arc::as_ptr(&i.mesh) as usize)].1.as_slice(),
                                 &i.mesh.indices,
                             ),
                             None => (&fullscreen, &fullscreen_indices),
@@ -455,26 +458,20 @@ impl EffectRunner {
             total.add(&report.stats);
             reports.push(report);
         }
-        let image = match &self.slots[0] {
-            Some(Slot::Color(c)) => {
-                resolve(c, ssaa, settings.width.max(1), settings.height.max(1))?
-            }
-            _ => unreachable_frame()?,
+        let Some(Slot::Color(frame)) = &self.slots[0] else {
+            return Err(Error::Program {
+                pass: String::new(),
+                program: String::new(),
+                why: "the frame target is missing".into(),
+            });
         };
+        let image = resolve(frame, ssaa, settings.width.max(1), settings.height.max(1))?;
         Ok(Frame {
             image,
             passes: reports,
             stats: total,
         })
     }
-}
-
-fn unreachable_frame() -> Result<ColorTarget> {
-    Err(Error::Program {
-        pass: String::new(),
-        program: String::new(),
-        why: "the frame target is missing".into(),
-    })
 }
 
 /// A named target's contents.

@@ -217,6 +217,26 @@ impl<'a> LightsByType<'a> {
             spot: &lights[p..],
         }
     }
+
+    /// `acc` plus every light's Blinn-Phong contribution at `p`, added in the sorted order,
+    /// one loop per type (no branch on the type inside a loop).
+    #[inline(always)]
+    pub fn shade(&self, s: &Surface, view: Vec3, p: Vec3, acc: Vec3) -> Vec3 {
+        let mut c = acc;
+        for l in self.directional {
+            let (d, r) = l.incident_directional();
+            c += blinn_phong(s, view, d, r);
+        }
+        for l in self.point {
+            let (d, r) = l.incident_point(p);
+            c += blinn_phong(s, view, d, r);
+        }
+        for l in self.spot {
+            let (d, r) = l.incident_spot(p);
+            c += blinn_phong(s, view, d, r);
+        }
+        c
+    }
 }
 
 /// What every variant reads.
@@ -236,20 +256,7 @@ pub type VariantFn = fn(&UberState, &Fragment<StdVaryings>) -> Option<Vec4>;
 #[inline(never)]
 pub fn variant<const F: u32>(s: &UberState, f: &Fragment<StdVaryings>) -> Option<Vec4> {
     let (surf, view) = eval_surface(f, F, &s.inputs)?;
-    let p = f.varyings().world;
-    let mut c = surf.base;
-    for l in s.lights.directional {
-        let (d, r) = l.incident_directional();
-        c += blinn_phong(&surf, view, d, r);
-    }
-    for l in s.lights.point {
-        let (d, r) = l.incident_point(p);
-        c += blinn_phong(&surf, view, d, r);
-    }
-    for l in s.lights.spot {
-        let (d, r) = l.incident_spot(p);
-        c += blinn_phong(&surf, view, d, r);
-    }
+    let c = s.lights.shade(&surf, view, f.varyings().world, surf.base);
     Some(c.extend(surf.alpha))
 }
 

@@ -13,34 +13,24 @@ use crate::variants::{
     eval_surface, flags, DynamicFs, LightsByType, SurfaceInputs, UberFs, UberState, VARIANT_TABLE,
 };
 use crate::Result;
-use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
-use protok::{DrawStats, Fragment, FragmentShader, VertexIds, VertexOutput};
-use protok_scene::render::{StdFs, StdVaryings, StdVertex};
+use glam::{Mat4, Vec2, Vec3, Vec4};
+use protok::{DrawStats, Fragment, FragmentShader, VertexIds, VertexOutput, VertexShader};
+use protok_scene::render::{StdFs, StdVaryings, StdVertex, StdVs};
 use protok_scene::scene::Material;
 
-/// The standard vertex program: world transform, normal matrix, projection.
-pub struct StandardVs {
-    world: Mat4,
-    normal_matrix: Mat3,
-    view_projection: Mat4,
+/// The standard vertex program is protok-scene's [`StdVs`], run through the registry.
+impl VertexStage for StdVs {
+    #[inline]
+    fn shade(&self, v: &StdVertex, ids: VertexIds) -> VertexOutput<StdVaryings> {
+        VertexShader::shade(self, v, ids)
+    }
 }
 
-impl VertexStage for StandardVs {
-    #[inline]
-    fn shade(&self, v: &StdVertex, _: VertexIds) -> VertexOutput<StdVaryings> {
-        let w = self.world * v.pos.extend(1.0);
-        let t = Mat3::from_mat4(self.world) * v.tangent.truncate();
-        VertexOutput::new(
-            self.view_projection * w,
-            StdVaryings {
-                world: w.truncate(),
-                normal: self.normal_matrix * v.normal,
-                tangent: t.extend(v.tangent.w),
-                uv0: v.uv0,
-                uv1: v.uv1,
-                color: v.color,
-            },
-        )
+fn std_vs(c: &VertexContext) -> StdVs {
+    StdVs {
+        world: c.world,
+        normal_matrix: c.normal_matrix,
+        view_projection: c.view_projection,
     }
 }
 
@@ -222,14 +212,14 @@ impl<const BLINN: bool> FragmentShader for PhongFs<'_, BLINN> {
 
 /// Per-vertex (Gouraud) Phong: lighting in the vertex stage, colours interpolated.
 pub struct GouraudVs {
-    inner: StandardVs,
+    inner: StdVs,
     p: PhongParams,
 }
 
 impl VertexStage for GouraudVs {
     #[inline]
     fn shade(&self, v: &StdVertex, ids: VertexIds) -> VertexOutput<StdVaryings> {
-        let mut o = self.inner.shade(v, ids);
+        let mut o = VertexShader::shade(&self.inner, v, ids);
         let n = o.varyings.normal.normalize_or_zero();
         let c = self
             .p
@@ -391,20 +381,7 @@ impl FragmentShader for DeferredLightingFs<'_> {
         };
         let p = pos.truncate();
         let view = (self.eye - p).normalize_or_zero();
-        let mut c = Vec3::ZERO;
-        for l in self.lights.directional {
-            let (d, r) = l.incident_directional();
-            c += blinn_phong(&s, view, d, r);
-        }
-        for l in self.lights.point {
-            let (d, r) = l.incident_point(p);
-            c += blinn_phong(&s, view, d, r);
-        }
-        for l in self.lights.spot {
-            let (d, r) = l.incident_spot(p);
-            c += blinn_phong(&s, view, d, r);
-        }
-        Some(c.extend(0.0))
+        Some(self.lights.shade(&s, view, p, Vec3::ZERO).extend(0.0))
     }
 }
 
@@ -455,11 +432,7 @@ pub fn register(r: &mut Registry) {
     r.register_vertex(
         "standard",
         ProgramInfo::new("world transform, normal matrix, projection"),
-        |c: &VertexContext| StandardVs {
-            world: c.world,
-            normal_matrix: c.normal_matrix,
-            view_projection: c.view_projection,
-        },
+        std_vs,
     );
     r.register_vertex(
         "fullscreen",
@@ -470,11 +443,7 @@ pub fn register(r: &mut Registry) {
         "gouraud",
         phong_info("Phong lighting per vertex (Gouraud shading)"),
         |c: &VertexContext| GouraudVs {
-            inner: StandardVs {
-                world: c.world,
-                normal_matrix: c.normal_matrix,
-                view_projection: c.view_projection,
-            },
+            inner: std_vs(c),
             p: PhongParams::new(c.params, c.material, c.eye),
         },
     );

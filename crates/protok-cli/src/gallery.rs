@@ -172,20 +172,20 @@ pub fn gallery(
         }
     }
     let registry = protok_fx::Registry::with_builtin();
-    for (effect, technique, scene_name, what) in GALLERY_EFFECTS {
+    for (effect, technique, scene_name, what, sets) in GALLERY_EFFECTS {
         if let Some(b) = &bar {
             b.set_message(format!("{effect}/{technique}"));
         }
         let choice = crate::render_cmd::EffectChoice {
             name: effect.to_string(),
             technique: Some(technique.to_string()),
-            sets: vec![],
+            sets: sets.iter().map(|s| s.to_string()).collect(),
         };
         let scene = protok_scene::builtin::scene(scene_name).map_err(|e| e.to_string())?;
         let t = Instant::now();
         let (fx, frame) = effect_frame(&device, &registry, &choice, &scene, size)?;
         let ms = t.elapsed().as_secs_f64() * 1000.0;
-        let file = format!("fx_{effect}_{technique}.png");
+        let file = format!("fx_{effect}_{technique}_{scene_name}.png");
         save(&frame.image, &dir.join(&file))?;
         let passes: Vec<String> = frame
             .passes
@@ -249,49 +249,98 @@ pub fn gallery(
     Ok(cards.len())
 }
 
-/// The effects the gallery shows: (effect, technique, scene, caption).
-pub const GALLERY_EFFECTS: &[(&str, &str, &str, &str)] = &[
+/// The effects the gallery shows: (effect, technique, scene, caption, parameter settings).
+pub const GALLERY_EFFECTS: &[(&str, &str, &str, &str, &[&str])] = &[
     (
         "gooch",
         "silhouette",
         "teapot",
         "Gooch warm/cool tones with silhouette edges (back faces as lines)",
+        &[],
     ),
     (
         "phong",
         "per_pixel",
         "teapot",
         "Phong shading, the material and a directional light as parameters",
+        &[],
     ),
     (
         "phong",
         "per_vertex",
         "teapot",
         "the per-vertex (Gouraud) fallback technique of the same effect",
+        &[],
     ),
     (
         "many_lights",
         "uber",
         "many_lights",
         "16 lights on seven material types, übershader variants",
+        &[],
     ),
     (
         "many_lights",
         "deferred",
         "many_lights",
         "the same by deferred shading: G-buffers, then one full-screen lighting pass",
+        &[],
     ),
     (
         "shadows",
         "pcf",
-        "teapot",
-        "a 2048² shadow map from the sun: a depth pass from the light, then a filtered comparison",
+        "shadow_lights",
+        "a directional, a point (cube shadow map, six faces) and a spot light, each casting shadows from one 3072² atlas",
+        &[],
+    ),
+    (
+        "shadows",
+        "pcss",
+        "shadow_lights",
+        "percentage-closer soft shadows: penumbrae widen with the distance between occluder and receiver",
+        &[],
+    ),
+    (
+        "shadows",
+        "pcf",
+        "shapes",
+        "the sun's shadow map with the default slope-scaled and constant bias: no acne",
+        &[],
     ),
     (
         "shadows",
         "no_bias",
         "shapes",
         "the same without a slope-scaled depth bias in the shadow pass: shadow acne",
+        &["shadow_bias=0", "pcf=false", "pcf_radius=0"],
+    ),
+    (
+        "mirror",
+        "stencil",
+        "mirror_floor",
+        "a floor mirror: the scene mirrored about the floor's plane, clipped to what lies above it, masked by the stencil",
+        &[],
+    ),
+    (
+        "mirror",
+        "stencil",
+        "tilted_mirror",
+        "a tilted mirror: M = F⁻¹ S(1,-1,1) F for a general plane, winding flipped",
+        &[],
+    ),
+    (
+        "mirror",
+        "plain",
+        "tilted_mirror",
+        "the same without the stencil mask: the reflection spills past the mirror's edges",
+        &[],
+    ),
+    (
+        "billboards",
+        "forward",
+        "billboards",
+        "axial trees (alpha-tested), world-oriented clouds and screen-aligned flipbook sparks (blended, sorted back to front), all instanced",
+        &[],
     ),
 ];
 

@@ -133,6 +133,23 @@ pub enum DrawSource {
     Blended,
     /// One triangle covering the targets (post-processing, deferred lighting).
     Fullscreen,
+    /// The scene's mirrors only: instances whose material name starts with `mirror`.
+    Mirrors,
+    /// The scene's billboard sets, one instanced draw of quads per set (the vertex program
+    /// turns each quad toward the camera: `billboard`).
+    Billboards,
+}
+
+/// From where a pass sees the scene.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PassView {
+    /// The camera.
+    Camera,
+    /// The camera, with the scene mirrored about the scene's first mirror
+    /// ([`crate::mirror`]): geometry and lights transformed by the mirror matrix, a user
+    /// clip plane that removes what lies behind the mirror, front-face winding flipped, and
+    /// the mirrors themselves left out.
+    Mirror,
 }
 
 /// How often a pass runs per frame.
@@ -142,6 +159,10 @@ pub enum Repeat {
     Once,
     /// Once per light of the scene (multi-pass lighting); programs see the light's index.
     PerLight,
+    /// Once per shadow view ([`crate::programs::shadow::shadow_views`]: one per directional
+    /// or spot light, six per point light), each into its tile of the pass's depth target;
+    /// vertex programs see the view.
+    PerShadowView,
 }
 
 /// One trip through the pipeline.
@@ -157,6 +178,10 @@ pub struct Pass {
     pub draw: DrawSource,
     /// How often.
     pub repeat: Repeat,
+    /// From where.
+    pub view: PassView,
+    /// Leave the scene's mirrors out of a scene, opaque or blended draw.
+    pub skip_mirrors: bool,
     /// The fixed-function state.
     pub state: Pipeline,
     /// Cull back faces unless the material is double-sided (instead of `state`'s cull).

@@ -27,8 +27,10 @@
 //! name = "shade"
 //! vertex = "standard"               # registry names
 //! fragment = "gooch"
-//! draw = "scene"                    # scene opaque blended fullscreen
-//! for_each = "once"                 # once light
+//! draw = "scene"                    # scene opaque blended fullscreen mirrors billboards
+//! view = "camera"                   # camera, or mirror: the scene mirrored about its mirror
+//! skip_mirrors = false              # leave mirror instances out
+//! for_each = "once"                 # once light shadow_view
 //! color = ["frame"]                 # targets written (MRT order)
 //! depth = "frame"                   # frame, none or a depth target
 //! inputs = []                       # targets the programs sample, in slot order
@@ -137,6 +139,8 @@ struct PassDoc {
     fragment: Option<Spanned<String>>,
     draw: Option<Spanned<String>>,
     for_each: Option<Spanned<String>>,
+    view: Option<Spanned<String>>,
+    skip_mirrors: Option<bool>,
     color: Option<Vec<Spanned<String>>>,
     depth: Option<Spanned<String>>,
     #[serde(default)]
@@ -792,16 +796,31 @@ fn read_pass(
                 ("opaque", DrawSource::Opaque),
                 ("blended", DrawSource::Blended),
                 ("fullscreen", DrawSource::Fullscreen),
+                ("mirrors", DrawSource::Mirrors),
+                ("billboards", DrawSource::Billboards),
             ],
         )?,
         None => DrawSource::Scene,
+    };
+    let view = match &p.view {
+        Some(v) => pick(
+            src,
+            v,
+            "view",
+            &[("camera", PassView::Camera), ("mirror", PassView::Mirror)],
+        )?,
+        None => PassView::Camera,
     };
     let repeat = match &p.for_each {
         Some(d) => pick(
             src,
             d,
             "for_each",
-            &[("once", Repeat::Once), ("light", Repeat::PerLight)],
+            &[
+                ("once", Repeat::Once),
+                ("light", Repeat::PerLight),
+                ("shadow_view", Repeat::PerShadowView),
+            ],
         )?,
         None => Repeat::Once,
     };
@@ -1056,6 +1075,8 @@ fn read_pass(
         fragment,
         draw,
         repeat,
+        view,
+        skip_mirrors: p.skip_mirrors.unwrap_or(false) || view == PassView::Mirror,
         state,
         cull_from_material,
         blend_from_material,

@@ -36,6 +36,7 @@ pub mod effect;
 pub mod error;
 pub mod format;
 pub mod lighting;
+pub mod mirror;
 pub mod param;
 pub mod programs;
 pub mod registry;
@@ -43,7 +44,7 @@ pub mod run;
 pub mod variants;
 
 pub use effect::{
-    Capabilities, Capability, DrawSource, Effect, Pass, Repeat, TargetDecl, TargetFormat,
+    Capabilities, Capability, DrawSource, Effect, Pass, PassView, Repeat, TargetDecl, TargetFormat,
     TargetRef, TargetSize, Technique,
 };
 pub use error::{Error, Result};
@@ -88,6 +89,16 @@ pub const BUILTIN_EFFECTS: &[(&str, &str, &str)] = &[
         "shadows",
         "shadows.fx.toml",
         include_str!("../effects/shadows.fx.toml"),
+    ),
+    (
+        "mirror",
+        "mirror.fx.toml",
+        include_str!("../effects/mirror.fx.toml"),
+    ),
+    (
+        "billboards",
+        "billboards.fx.toml",
+        include_str!("../effects/billboards.fx.toml"),
     ),
 ];
 

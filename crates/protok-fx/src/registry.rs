@@ -90,6 +90,10 @@ pub struct VertexContext<'a> {
     pub time: f32,
     /// The scene's bounds (min, max), for fitting light frusta.
     pub scene_bounds: (Vec3, Vec3),
+    /// The shadow view of this repetition of a `for_each = "shadow_view"` pass.
+    pub shadow_view: Option<crate::programs::shadow::ShadowView>,
+    /// The billboard set of a `draw = "billboards"` draw.
+    pub billboards: Option<&'a protok_scene::scene::BillboardSet>,
 }
 
 type MakeVertex = dyn Fn(&VertexContext) -> Box<dyn VertexStage> + Send + Sync;
@@ -261,6 +265,7 @@ pub struct PassDraw<'a, 'b> {
     pub(crate) vs: &'a dyn VertexStage,
     pub(crate) vertices: &'a [StdVertex],
     pub(crate) indices: &'a [u32],
+    pub(crate) instances: u32,
 }
 
 impl<'a> PassDraw<'a, '_> {
@@ -269,7 +274,9 @@ impl<'a> PassDraw<'a, '_> {
         &mut self,
         fs: &FS,
     ) -> Result<DrawStats> {
-        let draw = Draw::new(self.vertices).indexed(Indices::U32(self.indices));
+        let draw = Draw::new(self.vertices)
+            .indexed(Indices::U32(self.indices))
+            .instances(self.instances);
         Ok(self
             .device
             .draw(self.targets, self.pipeline, &DynVs(self.vs), fs, &draw)?)

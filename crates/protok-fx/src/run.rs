@@ -1,23 +1,28 @@
 //! Running an effect: set up once ([`EffectRunner::new`]), then per frame
 //! ([`EffectRunner::render`]) every pass of the chosen technique runs in order on the
 //! scene's draws, writing its targets; later passes sample earlier passes' targets.
-use crate::effect::{Capabilities, DrawSource, Effect, Repeat, TargetFormat, TargetRef, Technique};
+use crate::effect::{
+    Capabilities, DrawSource, Effect, PassView, Repeat, TargetFormat, TargetRef, Technique,
+};
 use crate::lighting::scene_lights;
+use crate::mirror::{MirrorPlane, MirroredVs};
 use crate::param::{ParamType, ParamValue, Params};
+use crate::programs::billboard::{quad_vertices, QUAD_INDICES};
 use crate::programs::fullscreen_triangle;
+use crate::programs::shadow::{shadow_caster, shadow_views, ShadowView};
 use crate::registry::{Input, PassDraw, Registry, VertexContext};
 use crate::variants::VariantCache;
 use crate::{Error, Result};
 use glam::{Vec3, Vec4};
 use protok::{
     ColorFormat, ColorSpace, ColorTarget, CullMode, DepthFormat, DepthOnly, DepthStencilTarget,
-    Device, DrawStats, RenderTargets, Texture,
+    Device, DrawStats, FrontFace, RenderTargets, Texture,
 };
 use protok_scene::mesh::Mesh;
 use protok_scene::render::{
     draw_order, material_pipeline, resolve, std_vertices, FrameSettings, StdVertex,
 };
-use protok_scene::scene::{AlphaMode, Camera, Instance, Material, Scene};
+use protok_scene::scene::{AlphaMode, BillboardSet, Camera, Instance, Material, Scene};
 use std::collections::{BTreeMap, HashMap};
 use std::sync::Arc;
 use std::time::Instant;
@@ -318,6 +323,10 @@ impl EffectRunner {
                         None => None,
                     })
                     .collect();
+                let depth_size = owned.iter().find_map(|(_, s)| match s {
+                    Slot::Depth(d) => Some((d.width(), d.height())),
+                    Slot::Color(_) => None,
+                });
                 let mut targets = RenderTargets::new();
                 for (_, s) in owned.iter_mut() {
                     match s {
@@ -352,35 +361,88 @@ impl EffectRunner {
                     }
                     None => None,
                 };
-                let repeats = match pass.repeat {
-                    Repeat::Once => vec![None],
-                    Repeat::PerLight => (0..lights.len()).map(Some).collect(),
+                let repeats: Vec<(Option<usize>, Option<ShadowView>)> = match pass.repeat {
+                    Repeat::Once => vec![(None, None)],
+                    Repeat::PerLight => (0..lights.len()).map(|l| (Some(l), None)).collect(),
+                    Repeat::PerShadowView => {
+                        let atlas = depth_size.ok_or_else(|| Error::Program {
+                            pass: pass.name.clone(),
+                            program: pass.vertex.clone(),
+                            why: "for_each = \"shadow_view\" needs a depth target".into(),
+                        })?;
+                        shadow_views(&lights, scene_bounds, shadow_caster(&self.params), atlas)
+                            .into_iter()
+                            .map(|v| (Some(v.light), Some(v)))
+                            .collect()
+                    }
                 };
-                let draws: Vec<Option<&Instance>> = match pass.draw {
-                    DrawSource::Fullscreen => vec![None],
-                    DrawSource::Scene => order.iter().map(|i| Some(*i)).collect(),
-                    DrawSource::Opaque | DrawSource::Blended => order
+                let mirror = |i: &Instance| {
+                    scene
+                        .materials
+                        .get(i.material)
+                        .is_some_and(crate::mirror::is_mirror)
+                };
+                let meshes = |keep: &dyn Fn(&Instance) -> bool| -> Vec<DrawItem> {
+                    order
                         .iter()
-                        .filter(|i| {
-                            let blended = scene
-                                .materials
-                                .get(i.material)
-                                .is_some_and(|m| m.alpha_mode == AlphaMode::Blend);
-                            blended == (pass.draw == DrawSource::Blended)
-                        })
-                        .map(|i| Some(*i))
-                        .collect(),
+                        .filter(|i| !(pass.skip_mirrors && mirror(i)) && keep(i))
+                        .map(|i| DrawItem::Mesh(i))
+                        .collect()
                 };
-                for light in repeats {
-                    for inst in &draws {
-                        let (material, material_index, world, normal_matrix) = match inst {
-                            Some(i) => (
+                let draws: Vec<DrawItem> = match pass.draw {
+                    DrawSource::Fullscreen => vec![DrawItem::Fullscreen],
+                    DrawSource::Scene => meshes(&|_| true),
+                    DrawSource::Opaque | DrawSource::Blended => meshes(&|i| {
+                        let blended = scene
+                            .materials
+                            .get(i.material)
+                            .is_some_and(|m| m.alpha_mode == AlphaMode::Blend);
+                        blended == (pass.draw == DrawSource::Blended)
+                    }),
+                    DrawSource::Mirrors => order
+                        .iter()
+                        .filter(|i| mirror(i))
+                        .map(|i| DrawItem::Mesh(i))
+                        .collect(),
+                    DrawSource::Billboards => {
+                        scene.billboards.iter().map(DrawItem::Billboards).collect()
+                    }
+                };
+                // A mirrored pass: the mirror's plane, its matrix and the lights it shows.
+                let mirrored = match pass.view {
+                    PassView::Camera => None,
+                    PassView::Mirror => match MirrorPlane::of_scene(scene, eye) {
+                        Some(m) => Some((
+                            m,
+                            lights
+                                .iter()
+                                .map(|l| m.reflect_light(l))
+                                .collect::<Vec<_>>(),
+                        )),
+                        // No mirror in the scene: the pass has nothing to draw.
+                        None => return Ok(()),
+                    },
+                };
+                let pass_lights: &[crate::lighting::Light] = match &mirrored {
+                    Some((_, l)) => l,
+                    None => &lights,
+                };
+                for (light, shadow_view) in repeats {
+                    for item in &draws {
+                        let (material, material_index, mut world, mut normal_matrix) = match item {
+                            DrawItem::Mesh(i) => (
                                 scene.materials.get(i.material).unwrap_or(&default_material),
                                 i.material,
                                 i.world,
                                 i.normal_matrix(),
                             ),
-                            None => (
+                            DrawItem::Billboards(b) => (
+                                scene.materials.get(b.material).unwrap_or(&default_material),
+                                b.material,
+                                glam::Mat4::IDENTITY,
+                                glam::Mat3::IDENTITY,
+                            ),
+                            DrawItem::Fullscreen => (
                                 &default_material,
                                 usize::MAX,
                                 glam::Mat4::IDENTITY,
@@ -388,7 +450,10 @@ impl EffectRunner {
                             ),
                         };
                         let mut pipeline = pass.state;
-                        if inst.is_some() {
+                        if let Some(v) = &shadow_view {
+                            pipeline.viewport = Some(v.viewport());
+                        }
+                        if !matches!(item, DrawItem::Fullscreen) {
                             let mp = material_pipeline(material);
                             if pass.cull_from_material {
                                 pipeline.raster.cull = mp.raster.cull;
@@ -400,6 +465,14 @@ impl EffectRunner {
                         } else if pass.cull_from_material {
                             pipeline.raster.cull = CullMode::None;
                         }
+                        if let Some((m, _)) = &mirrored {
+                            (world, normal_matrix) = m.reflect_instance(world);
+                            pipeline.raster.front_face = match pipeline.raster.front_face {
+                                FrontFace::Ccw => FrontFace::Cw,
+                                FrontFace::Cw => FrontFace::Ccw,
+                            };
+                            pipeline.raster.clip_distances = pipeline.raster.clip_distances.max(1);
+                        }
                         let vs = vprog.make(&VertexContext {
                             world,
                             normal_matrix,
@@ -407,17 +480,44 @@ impl EffectRunner {
                             view_projection,
                             eye,
                             params: &self.params,
-                            lights: &lights,
+                            lights: pass_lights,
                             material,
                             time: self.time,
                             scene_bounds,
+                            shadow_view,
+                            billboards: match item {
+                                DrawItem::Billboards(b) => Some(b),
+                                _ => None,
+                            },
                         });
-                        let (vertices, indices): (&[StdVertex], &[u32]) = match inst {
-                            Some(i) => (
+                        let quad = quad_vertices();
+                        let (vertices, indices, instances): (&[StdVertex], &[u32], u32) = match item
+                        {
+                            DrawItem::Mesh(i) => (
                                 self.vertices[&(Arc::as_ptr(&i.mesh) as usize)].1.as_slice(),
                                 &i.mesh.indices,
+                                1,
                             ),
-                            None => (&fullscreen, &fullscreen_indices),
+                            DrawItem::Billboards(b) => (
+                                &quad,
+                                &QUAD_INDICES,
+                                u32::try_from(b.items.len()).unwrap_or(u32::MAX),
+                            ),
+                            DrawItem::Fullscreen => (&fullscreen, &fullscreen_indices, 1),
+                        };
+                        if instances == 0 {
+                            continue;
+                        }
+                        let mirrored_vs;
+                        let vs: &dyn crate::registry::VertexStage = match &mirrored {
+                            Some((m, _)) => {
+                                mirrored_vs = MirroredVs {
+                                    inner: &*vs,
+                                    plane: m.clip_plane(),
+                                };
+                                &mirrored_vs
+                            }
+                            None => &*vs,
                         };
                         let mut d = PassDraw {
                             device,
@@ -426,7 +526,7 @@ impl EffectRunner {
                             textures: &self.textures,
                             material,
                             material_index,
-                            lights: &lights,
+                            lights: pass_lights,
                             light,
                             eye,
                             view_projection,
@@ -436,9 +536,10 @@ impl EffectRunner {
                             variants: &mut self.variants,
                             targets: &mut targets,
                             pipeline: &pipeline,
-                            vs: &*vs,
+                            vs,
                             vertices,
                             indices,
+                            instances,
                         };
                         let s = match fprog {
                             Some(f) => f.run(&mut d)?,
@@ -472,6 +573,16 @@ impl EffectRunner {
             stats: total,
         })
     }
+}
+
+/// One draw of a pass.
+enum DrawItem<'s> {
+    /// A mesh instance.
+    Mesh(&'s Instance),
+    /// The full-screen triangle.
+    Fullscreen,
+    /// A billboard set: the quad, instanced.
+    Billboards(&'s BillboardSet),
 }
 
 /// A named target's contents.

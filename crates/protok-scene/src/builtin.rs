@@ -4,9 +4,12 @@
 //! pipeline; `protok render NAME` renders it.
 use crate::error::Error;
 use crate::procedural;
-use crate::scene::{AlphaMode, Camera, Light, LightKind, Material, Scene, TextureRef, UvTransform};
+use crate::scene::{
+    AlphaMode, Billboard, BillboardKind, BillboardSet, Camera, Light, LightKind, Material, Scene,
+    TextureRef, UvTransform,
+};
 use crate::textures;
-use protok::glam::{Mat4, Quat, Vec3, Vec4};
+use protok::glam::{Mat4, Quat, Vec2, Vec3, Vec4};
 use protok::{ColorFormat, Sampler, Texture};
 use std::sync::Arc;
 
@@ -19,6 +22,11 @@ pub const SCENES: &[(&str, &str)] = &[
     ("terrain", "a terrain mesh from a fractal height map, textured by noise"),
     ("alpha", "alpha modes: opaque, alpha-tested (MASK) and blended (BLEND) cut-outs"),
     ("lights", "directional, point and spot lights with range falloff"),
+    ("shadow_lights", "a directional, a point and a spot light, each casting shadows over columns, a teapot and a torus"),
+    ("point_shadow", "a point light inside a ring of columns and boxes: shadows in every direction (a cube shadow map)"),
+    ("mirror_floor", "objects standing on a floor mirror (reflection factor 0.65)"),
+    ("tilted_mirror", "a tilted rectangular mirror behind objects on a checkerboard floor"),
+    ("billboards", "a field of axial trees, world-oriented clouds and a screen-aligned, flipbook-animated particle burst"),
     ("many_lights", "M light types x N material types x L lights: the scene of the many-light strategies (16 lights)"),
 ];
 
@@ -201,6 +209,215 @@ fn colour(name: &str, rgb: Vec3, roughness: f32, metallic: f32) -> Material {
         metallic,
         ..Material::default()
     }
+}
+
+/// Occluders of the shadow scenes: a ring of columns and boxes round the origin, a teapot
+/// and a torus, on a floor at y = 0.
+fn shadow_casters(s: &mut Scene) {
+    let stone = s.add_material(colour("stone", Vec3::new(0.75, 0.72, 0.68), 0.6, 0.0));
+    let red = s.add_material(colour("red", Vec3::new(0.8, 0.25, 0.2), 0.4, 0.0));
+    let gold = s.add_material(colour("gold", Vec3::new(0.9, 0.7, 0.3), 0.3, 0.6));
+    let column = Arc::new(procedural::cylinder(0.3, 2.4, 24));
+    let cube = Arc::new(procedural::cube(0.8));
+    for k in 0..8 {
+        let a = k as f32 * std::f32::consts::TAU / 8.0 + 0.2;
+        let p = Vec3::new(a.cos(), 0.0, a.sin()) * 3.2;
+        if k % 2 == 0 {
+            s.add(
+                column.clone(),
+                stone,
+                Mat4::from_translation(p + Vec3::Y * 1.2),
+            );
+        } else {
+            s.add(
+                cube.clone(),
+                red,
+                Mat4::from_rotation_translation(Quat::from_rotation_y(a), p + Vec3::Y * 0.4),
+            );
+        }
+    }
+    let teapot = procedural::teapot(8);
+    let lift = -teapot.bounds().0.y * 0.5;
+    s.add(
+        Arc::new(teapot),
+        gold,
+        Mat4::from_scale_rotation_translation(
+            Vec3::splat(0.5),
+            Quat::from_rotation_y(-0.6),
+            Vec3::new(1.2, lift, -0.6),
+        ),
+    );
+    s.add(
+        Arc::new(procedural::torus(0.55, 0.18, 48, 24)),
+        stone,
+        Mat4::from_rotation_translation(Quat::from_rotation_x(1.2), Vec3::new(-0.6, 0.75, -1.4)),
+    );
+}
+
+/// Objects of the mirror scenes, standing on y = 0: a teapot, a sphere, a torus and a
+/// column of boxes.
+fn mirror_props(s: &mut Scene) {
+    let red = s.add_material(colour("red", Vec3::new(0.85, 0.2, 0.15), 0.35, 0.0));
+    let blue = s.add_material(colour("blue", Vec3::new(0.2, 0.35, 0.85), 0.3, 0.0));
+    let gold = s.add_material(colour("gold", Vec3::new(0.95, 0.75, 0.35), 0.3, 0.7));
+    let teapot = procedural::teapot(8);
+    let lift = -teapot.bounds().0.y * 0.55;
+    s.add(
+        Arc::new(teapot),
+        gold,
+        Mat4::from_scale_rotation_translation(
+            Vec3::splat(0.55),
+            Quat::from_rotation_y(0.7),
+            Vec3::new(-0.4, lift, 0.6),
+        ),
+    );
+    s.add(
+        Arc::new(procedural::ico_sphere(0.6, 3)),
+        blue,
+        Mat4::from_translation(Vec3::new(1.8, 0.6, -0.3)),
+    );
+    s.add(
+        Arc::new(procedural::torus(0.5, 0.18, 48, 24)),
+        red,
+        Mat4::from_rotation_translation(Quat::from_rotation_x(1.4), Vec3::new(-2.1, 0.7, -0.6)),
+    );
+    let cube = Arc::new(procedural::cube(0.7));
+    for k in 0..3 {
+        s.add(
+            cube.clone(),
+            if k % 2 == 0 { red } else { blue },
+            Mat4::from_rotation_translation(
+                Quat::from_rotation_y(0.4 * k as f32),
+                Vec3::new(0.6, 0.35 + 0.7 * k as f32, -1.4),
+            ),
+        );
+    }
+}
+
+/// The billboard scene: a grass plain with a field of axial trees (alpha-tested), clouds
+/// above (world-oriented toward the camera, blended) and a burst of screen-aligned sparks
+/// (blended, a 4 x 4 flipbook).
+fn billboard_field(s: &mut Scene) {
+    let grass = s.add_material(Material {
+        name: "grass".into(),
+        base_color: Vec4::new(0.22, 0.42, 0.12, 1.0),
+        roughness: 0.9,
+        ..Material::default()
+    });
+    s.add(Arc::new(procedural::plane(60.0, 1)), grass, Mat4::IDENTITY);
+    let tree = s.add_material(Material {
+        name: "tree sprite".into(),
+        base_color_texture: Some(tex_ref(textures::tree_sprite(128, 9))),
+        alpha_mode: AlphaMode::Mask(0.5),
+        double_sided: true,
+        roughness: 0.9,
+        ..Material::default()
+    });
+    let cloud = s.add_material(Material {
+        name: "cloud sprite".into(),
+        base_color_texture: Some(tex_ref(textures::cloud_sprite(128, 4))),
+        alpha_mode: AlphaMode::Blend,
+        double_sided: true,
+        unlit: true,
+        ..Material::default()
+    });
+    let spark = s.add_material(Material {
+        name: "spark flipbook".into(),
+        base_color_texture: Some(tex_ref(textures::spark_flipbook(32, 4, 4))),
+        alpha_mode: AlphaMode::Blend,
+        double_sided: true,
+        unlit: true,
+        ..Material::default()
+    });
+    let jitter = |i: u32, k: u32| {
+        let h =
+            (i.wrapping_mul(2_654_435_761) ^ k.wrapping_mul(40_503)).wrapping_mul(2_246_822_519);
+        ((h >> 8) & 0xffff) as f32 / 65535.0
+    };
+    let mut trees = Vec::new();
+    for i in 0..400u32 {
+        let (gx, gz) = ((i % 20) as f32, (i / 20) as f32);
+        let x = (gx - 9.5) * 2.2 + (jitter(i, 1) - 0.5) * 1.6;
+        let z = -gz * 2.2 + 4.0 + (jitter(i, 2) - 0.5) * 1.6;
+        if x.abs() < 3.0 && z > -6.0 {
+            continue; // a clearing for the burst
+        }
+        let h = 2.0 + jitter(i, 3) * 1.6;
+        trees.push(Billboard {
+            position: Vec3::new(x, h * 0.5, z),
+            size: Vec2::new(h * 0.8, h),
+            rotation: 0.0,
+            phase: 0.0,
+            color: Vec4::ONE,
+        });
+    }
+    s.billboards.push(BillboardSet {
+        name: "trees".into(),
+        kind: BillboardKind::Axial { axis: Vec3::Y },
+        material: tree,
+        items: trees,
+        frames: (1, 1),
+        fps: 0.0,
+    });
+    let clouds = (0..40u32)
+        .map(|i| {
+            let w = 6.0 + jitter(i, 4) * 6.0;
+            Billboard {
+                position: Vec3::new(
+                    (jitter(i, 5) - 0.5) * 70.0,
+                    11.0 + jitter(i, 6) * 5.0,
+                    -8.0 - jitter(i, 7) * 45.0,
+                ),
+                size: Vec2::new(w, w * 0.55),
+                rotation: 0.0,
+                phase: 0.0,
+                color: Vec4::new(1.0, 1.0, 1.0, 0.9),
+            }
+        })
+        .collect();
+    s.billboards.push(BillboardSet {
+        name: "clouds".into(),
+        kind: BillboardKind::WorldToCamera { up: Vec3::Y },
+        material: cloud,
+        items: clouds,
+        frames: (1, 1),
+        fps: 0.0,
+    });
+    let centre = Vec3::new(0.0, 2.2, -1.5);
+    let sparks = (0..600u32)
+        .map(|i| {
+            // Directions spread over the sphere, distance growing with age.
+            let z = jitter(i, 8) * 2.0 - 1.0;
+            let a = jitter(i, 9) * std::f32::consts::TAU;
+            let r = (1.0 - z * z).sqrt();
+            let age = jitter(i, 10);
+            let dir = Vec3::new(r * a.cos(), z, r * a.sin());
+            Billboard {
+                position: centre + dir * (0.3 + 2.2 * age.sqrt()) - Vec3::Y * (0.6 * age * age),
+                size: Vec2::splat(0.35 - 0.2 * age),
+                rotation: jitter(i, 11) * std::f32::consts::TAU,
+                phase: age * 15.0,
+                color: Vec4::new(1.0, 0.9, 0.7, 1.0),
+            }
+        })
+        .collect();
+    s.billboards.push(BillboardSet {
+        name: "sparks".into(),
+        kind: BillboardKind::Screen,
+        material: spark,
+        items: sparks,
+        frames: (4, 4),
+        fps: 12.0,
+    });
+    s.lights.push(sun());
+    s.background = Vec4::new(0.45, 0.62, 0.85, 1.0);
+    s.cameras.push(Camera::look_at(
+        Vec3::new(0.0, 2.2, 7.0),
+        Vec3::new(0.0, 3.0, -6.0),
+        0.9,
+        0.1,
+        120.0,
+    ));
 }
 
 /// Builds a built-in scene by name.
@@ -453,6 +670,113 @@ pub fn scene(name: &str) -> Result<Scene, Error> {
                 50.0,
             ));
         }
+        "shadow_lights" => {
+            floor(&mut s, 14.0, 0.0);
+            shadow_casters(&mut s);
+            s.lights.push(Light {
+                intensity: 2.5,
+                direction: Vec3::new(0.6, -1.0, -0.3).normalize(),
+                ..sun()
+            });
+            s.lights.push(Light {
+                kind: LightKind::Point,
+                color: Vec3::new(1.0, 0.55, 0.3),
+                intensity: 7.0,
+                range: Some(9.0),
+                position: Vec3::new(-1.2, 1.8, 0.6),
+                direction: Vec3::NEG_Y,
+            });
+            s.lights.push(Light {
+                kind: LightKind::Spot {
+                    inner: 0.3,
+                    outer: 0.5,
+                },
+                color: Vec3::new(0.35, 0.6, 1.0),
+                intensity: 70.0,
+                range: None,
+                position: Vec3::new(3.5, 5.0, 2.0),
+                direction: Vec3::new(-0.55, -1.0, -0.35).normalize(),
+            });
+            s.background = Vec4::new(0.05, 0.06, 0.09, 1.0);
+            s.cameras.push(Camera::look_at(
+                Vec3::new(1.5, 6.5, 9.0),
+                Vec3::new(0.0, 0.3, 0.0),
+                0.8,
+                0.1,
+                60.0,
+            ));
+        }
+        "point_shadow" => {
+            floor(&mut s, 16.0, 0.0);
+            shadow_casters(&mut s);
+            s.lights.push(Light {
+                kind: LightKind::Point,
+                color: Vec3::new(1.0, 0.85, 0.65),
+                intensity: 25.0,
+                range: None,
+                position: Vec3::new(0.0, 1.6, 0.0),
+                direction: Vec3::NEG_Y,
+            });
+            s.background = Vec4::new(0.02, 0.02, 0.03, 1.0);
+            s.cameras.push(Camera::look_at(
+                Vec3::new(2.0, 7.5, 8.5),
+                Vec3::new(0.0, 0.5, 0.0),
+                0.8,
+                0.1,
+                60.0,
+            ));
+        }
+        "mirror_floor" => {
+            let m = s.add_material(Material {
+                name: "mirror floor".into(),
+                base_color: Vec4::new(0.55, 0.6, 0.7, 0.35),
+                roughness: 0.15,
+                alpha_mode: AlphaMode::Blend,
+                ..Material::default()
+            });
+            s.add(Arc::new(procedural::plane(9.0, 1)), m, Mat4::IDENTITY);
+            mirror_props(&mut s);
+            s.lights.push(sun());
+            s.background = Vec4::new(0.3, 0.38, 0.5, 1.0);
+            s.cameras.push(Camera::look_at(
+                Vec3::new(0.5, 3.4, 7.5),
+                Vec3::new(0.0, 0.4, 0.0),
+                0.75,
+                0.1,
+                60.0,
+            ));
+        }
+        "tilted_mirror" => {
+            floor(&mut s, 12.0, 0.0);
+            let m = s.add_material(Material {
+                name: "mirror glass".into(),
+                base_color: Vec4::new(0.7, 0.75, 0.8, 0.15),
+                roughness: 0.1,
+                alpha_mode: AlphaMode::Blend,
+                double_sided: true,
+                ..Material::default()
+            });
+            // A 4.4 x 3 mirror standing on its lower edge, leaning forward and turned.
+            s.add(
+                Arc::new(procedural::plane(1.0, 1)),
+                m,
+                Mat4::from_translation(Vec3::new(-0.8, 0.0, -3.0))
+                    * Mat4::from_rotation_y(0.45)
+                    * Mat4::from_rotation_x(1.8)
+                    * Mat4::from_translation(Vec3::new(0.0, 0.0, -1.5))
+                    * Mat4::from_scale(Vec3::new(4.4, 1.0, 3.0)),
+            );
+            mirror_props(&mut s);
+            s.lights.push(sun());
+            s.cameras.push(Camera::look_at(
+                Vec3::new(2.5, 2.8, 6.5),
+                Vec3::new(-0.3, 1.0, -1.2),
+                0.8,
+                0.1,
+                60.0,
+            ));
+        }
+        "billboards" => billboard_field(&mut s),
         "many_lights" => return Ok(many_lights(MANY_LIGHTS_DEFAULT)),
         other => {
             let names: Vec<&str> = SCENES.iter().map(|(n, _)| *n).collect();

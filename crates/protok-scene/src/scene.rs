@@ -281,12 +281,116 @@ pub struct Scene {
     pub cameras: Vec<Camera>,
     /// Lights.
     pub lights: Vec<Light>,
+    /// Billboard sets (drawn by effects with a `draw = "billboards"` pass).
+    pub billboards: Vec<BillboardSet>,
     /// Background colour (linear).
     pub background: Vec4,
 }
 
+/// How a billboard turns toward the camera.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum BillboardKind {
+    /// Screen-aligned: the normal is perpendicular to the projection plane (along the view
+    /// axis) and up is the camera's up. Particles, text, lens flares.
+    Screen,
+    /// World-oriented with the normal perpendicular to the projection plane and up as close
+    /// to the given world direction as that allows (clouds seen from afar).
+    WorldViewPlane {
+        /// The world up the billboard keeps.
+        up: Vec3,
+    },
+    /// World-oriented with the normal toward the camera's position (clouds around the
+    /// viewer: no shearing at the edges of a wide view).
+    WorldToCamera {
+        /// The world up the billboard keeps.
+        up: Vec3,
+    },
+    /// Axial: rotates only about a fixed world axis to face the camera (trees).
+    Axial {
+        /// The axis (the billboard's up).
+        axis: Vec3,
+    },
+}
+
+/// The billboard's frame for a camera: (right, up, normal), orthonormal and right-handed
+/// (`right × up = normal`), the normal on the camera's side.
+///
+/// ```
+/// use protok_scene::scene::{billboard_basis, BillboardKind};
+/// use protok::glam::{Mat4, Vec3};
+/// let camera = Mat4::look_at_rh(Vec3::new(0.0, 2.0, 5.0), Vec3::ZERO, Vec3::Y).inverse();
+/// let (_, up, normal) = billboard_basis(BillboardKind::Axial { axis: Vec3::Y }, Vec3::ZERO, camera);
+/// assert_eq!(up, Vec3::Y);
+/// assert!((normal - Vec3::Z).length() < 1e-6); // toward the camera, about the axis
+/// ```
+pub fn billboard_basis(
+    kind: BillboardKind,
+    centre: Vec3,
+    camera_world: Mat4,
+) -> (Vec3, Vec3, Vec3) {
+    let cam_right = camera_world.x_axis.truncate().normalize_or(Vec3::X);
+    let cam_up = camera_world.y_axis.truncate().normalize_or(Vec3::Y);
+    let cam_back = camera_world.z_axis.truncate().normalize_or(Vec3::Z);
+    let eye = camera_world.w_axis.truncate();
+    // An orthonormal frame from a normal and an approximate up (camera up when parallel).
+    let frame = |normal: Vec3, up: Vec3| {
+        let mut right = up.cross(normal);
+        if right.length_squared() < 1e-10 {
+            right = cam_up.cross(normal);
+        }
+        let right = right.normalize_or(cam_right);
+        (right, normal.cross(right), normal)
+    };
+    match kind {
+        BillboardKind::Screen => (cam_right, cam_up, cam_back),
+        BillboardKind::WorldViewPlane { up } => frame(cam_back, up),
+        BillboardKind::WorldToCamera { up } => frame((eye - centre).normalize_or(cam_back), up),
+        BillboardKind::Axial { axis } => {
+            let axis = axis.normalize_or(Vec3::Y);
+            let to_eye = eye - centre;
+            let n = (to_eye - axis * to_eye.dot(axis)).normalize_or(cam_back);
+            (axis.cross(n).normalize_or(cam_right), axis, n)
+        }
+    }
+}
+
+/// One billboard of a set.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Billboard {
+    /// Centre (world).
+    pub position: Vec3,
+    /// Width and height (world units).
+    pub size: Vec2,
+    /// Rotation in the billboard's plane (radians, counter-clockwise).
+    pub rotation: f32,
+    /// Offset into the flipbook animation, in frames.
+    pub phase: f32,
+    /// Linear colour the texture is multiplied by (vertex colour).
+    pub color: Vec4,
+}
+
+/// Billboards sharing a kind, a material (usually an alpha-mapped texture) and a flipbook
+/// animation: drawn as one instanced draw of a quad.
+#[derive(Clone, Debug)]
+pub struct BillboardSet {
+    /// Name (for listings).
+    pub name: String,
+    /// How they turn toward the camera.
+    pub kind: BillboardKind,
+    /// Index into [`Scene::materials`].
+    pub material: usize,
+    /// The billboards.
+    pub items: Vec<Billboard>,
+    /// Flipbook grid of the texture: columns and rows of animation frames, row by row
+    /// from the top left; (1, 1) = no animation.
+    pub frames: (u32, u32),
+    /// Animation frames per second.
+    pub fps: f32,
+}
+
 impl Scene {
-    /// World-space bounding box of every instance (`None` for an empty scene).
+    /// World-space bounding box of every instance and billboard (`None` for an empty
+    /// scene).
     pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
         let mut lo = Vec3::splat(f32::INFINITY);
         let mut hi = Vec3::splat(f32::NEG_INFINITY);
@@ -296,6 +400,11 @@ impl Scene {
                 lo = lo.min(w);
                 hi = hi.max(w);
             }
+        }
+        for b in self.billboards.iter().flat_map(|s| &s.items) {
+            let r = Vec3::splat(b.size.max_element() * 0.5);
+            lo = lo.min(b.position - r);
+            hi = hi.max(b.position + r);
         }
         (lo.x <= hi.x).then_some((lo, hi))
     }

@@ -4,6 +4,7 @@
 //!
 //! Every program reads standard vertices ([`StdVertex`]) and writes or reads standard
 //! varyings ([`StdVaryings`]), so any vertex program combines with any fragment program.
+pub mod billboard;
 pub mod shadow;
 
 use crate::lighting::{blinn_phong, blinn_phong_terms, gooch, phong_terms, Light, Surface};
@@ -435,6 +436,22 @@ pub fn register(r: &mut Registry) {
         std_vs,
     );
     r.register_vertex(
+        "billboard",
+        ProgramInfo::new("quads turned toward the camera (screen-aligned, world-oriented or axial), flipbook frames, sorted back to front (draw = \"billboards\")"),
+        |c: &VertexContext| match c.billboards {
+            Some(set) => billboard::BillboardVs::new(set, c),
+            None => billboard::BillboardVs {
+                items: Vec::new(),
+                kind: protok_scene::scene::BillboardKind::Screen,
+                camera_world: Mat4::IDENTITY,
+                world: Mat4::IDENTITY,
+                view_projection: Mat4::IDENTITY,
+                frames: (1, 1),
+                frame: 0.0,
+            },
+        },
+    );
+    r.register_vertex(
         "fullscreen",
         ProgramInfo::new("full-screen geometry, positions already in clip space"),
         |_: &VertexContext| FullscreenVs,
@@ -616,51 +633,71 @@ pub fn register(r: &mut Registry) {
     );
     r.register_vertex(
         "light_view",
-        ProgramInfo::new("positions into the shadow light's clip space (shadow-map pass)")
-            .param("shadow_light", ParamType::Int),
+        ProgramInfo::new(
+            "positions into the clip space of the pass's shadow view (for_each = \"shadow_view\")",
+        ),
         |c: &VertexContext| shadow::LightViewVs {
             world: c.world,
-            light_view_projection: shadow_light(c.params, c.lights)
-                .and_then(|l| shadow::light_view_projection(l, c.scene_bounds))
+            light_view_projection: c
+                .shadow_view
+                .map(|v| v.view_projection)
                 .unwrap_or(Mat4::ZERO),
         },
     );
-    r.register_fragment(
-        "shadowed",
-        surface_info("the surface model with a shadow map: points the map hides from the shadow light get constant light only")
+    let shadowed_info = |what: &str| {
+        surface_info(what)
             .param("shadow_light", ParamType::Int)
             .param("shadow_bias", ParamType::Float)
-            .param("pcf_radius", ParamType::Int)
             .param("pcf", ParamType::Bool)
-            .inputs(1),
+            .inputs(1)
+    };
+    r.register_fragment(
+        "shadowed",
+        shadowed_info("the surface model with a shadow atlas: points a light's view hides get constant light only for it (PCF)")
+            .param("pcf_radius", ParamType::Int),
         |d| {
-            let flags = crate::variants::material_flags(d.material, uses_env(d));
-            let map = d.depth_input(0)?;
-            let index = d.params.int("shadow_light");
-            let shadow = shadow_light(d.params, d.lights).and_then(|l| {
-                shadow::light_view_projection(l, d.scene_bounds).map(|vp| shadow::ShadowMap {
-                    map,
-                    light_view_projection: vp,
-                    light: index as usize,
-                    bias: d.params.float("shadow_bias"),
-                    pcf_radius: d.params.int("pcf_radius"),
-                    sampler: shadow::shadow_sampler(d.params.bool("pcf")),
-                })
-            });
-            let fs = shadow::ShadowedFs {
-                inputs: surface_inputs(d)?,
-                flags,
-                lights: d.lights,
-                shadow,
+            let filter = shadow::ShadowFilter::Pcf {
+                radius: d.params.int("pcf_radius"),
             };
-            d.draw(&fs)
+            draw_shadowed(d, filter)
+        },
+    );
+    r.register_fragment(
+        "shadowed_pcss",
+        shadowed_info("the surface model with percentage-closer soft shadows: blocker search, penumbra from the light's size, PCF of that width")
+            .param("light_size", ParamType::Float),
+        |d| {
+            let filter = shadow::ShadowFilter::Pcss {
+                light_size: d.params.float("light_size"),
+            };
+            draw_shadowed(d, filter)
         },
     );
 }
 
-/// The light the `shadow_light` parameter selects (an index into the sorted lights).
-fn shadow_light<'a>(p: &Params, lights: &'a [Light]) -> Option<&'a Light> {
-    usize::try_from(p.int("shadow_light"))
-        .ok()
-        .and_then(|i| lights.get(i))
+/// Draws with [`shadow::ShadowedFs`] over the shadow atlas in input slot 0.
+fn draw_shadowed(d: &mut PassDraw, filter: shadow::ShadowFilter) -> Result<DrawStats> {
+    let flags = crate::variants::material_flags(d.material, uses_env(d));
+    let map = d.depth_input(0)?;
+    let views = shadow::shadow_views(
+        d.lights,
+        d.scene_bounds,
+        shadow::shadow_caster(d.params),
+        (map.width(), map.height()),
+    );
+    let shadow = Some(shadow::ShadowAtlas::new(
+        map,
+        &views,
+        d.lights.len(),
+        d.params.float("shadow_bias"),
+        filter,
+        shadow::shadow_sampler(d.params.bool("pcf")),
+    ));
+    let fs = shadow::ShadowedFs {
+        inputs: surface_inputs(d)?,
+        flags,
+        lights: d.lights,
+        shadow,
+    };
+    d.draw(&fs)
 }

@@ -31,6 +31,7 @@ pub const WORKLOADS: &[&str] = &[
     "blend",
     "tex_bilinear",
     "tex_trilinear",
+    "shadow_point",
 ];
 
 /// The workloads that llvmpipe's anchor (`bench.py`) also runs.
@@ -45,7 +46,7 @@ pub struct BenchResult {
     pub triangles: u64,
     /// Per-frame times in ms.
     pub frame_ms: Vec<f64>,
-    /// Per-pass times of the frames (shadow: [pass 1, pass 2]).
+    /// Per-pass times of the frames (shadow, shadow_point: [shadow map, camera pass]).
     pub pass_ms: Vec<Vec<f64>>,
     /// Worker threads.
     pub threads: usize,
@@ -592,6 +593,42 @@ pub fn run(name: &str, device: &Device, opts: &BenchOptions) -> Result<BenchResu
             samples = Some(WIDTH as u64 * HEIGHT as u64);
             (t, Vec::new(), 2, None)
         }
+        "shadow_point" => {
+            // The point_shadow scene through the shadows effect: six cube faces of 1024²
+            // into the atlas, then the camera pass comparing against them.
+            let scene = protok_scene::builtin::scene("point_shadow").map_err(|e| e.to_string())?;
+            let registry = protok_fx::Registry::with_builtin();
+            let mut fx = protok_fx::EffectRunner::new(
+                protok_fx::builtin_effect("shadows").map_err(|e| e.to_string())?,
+                Some("pcf"),
+                &protok_fx::Capabilities::protok(),
+            )
+            .map_err(|e| e.to_string())?;
+            let camera = scene.default_camera();
+            let settings = protok_scene::render::FrameSettings {
+                width: WIDTH,
+                height: HEIGHT,
+                ssaa: 1,
+            };
+            let (t, passes) = time_frames(opts, || {
+                match fx.render(device, &registry, &scene, &camera, &settings) {
+                    Ok(f) => {
+                        color = f.image;
+                        f.passes.iter().map(|p| p.seconds * 1000.0).collect()
+                    }
+                    Err(e) => {
+                        failure.get_or_insert(format!("{name}: {e}"));
+                        Vec::new()
+                    }
+                }
+            });
+            let tris: u64 = scene
+                .instances
+                .iter()
+                .map(|i| i.mesh.indices.len() as u64 / 3)
+                .sum();
+            (t, passes, tris * 7, None)
+        }
         other => {
             return Err(format!(
                 "unknown workload '{other}'; the workloads are {}",
@@ -606,7 +643,7 @@ pub fn run(name: &str, device: &Device, opts: &BenchOptions) -> Result<BenchResu
         name: name.to_string(),
         triangles,
         frame_ms,
-        pass_ms: if name == "shadow" {
+        pass_ms: if name == "shadow" || name == "shadow_point" {
             pass_ms
         } else {
             Vec::new()

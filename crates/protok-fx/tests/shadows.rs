@@ -161,3 +161,190 @@ fn light_frusta_contain_the_scene() {
         );
     }
 }
+
+fn render_with(s: &Scene, camera: &Camera, technique: &str, sets: &[&str]) -> Vec<Vec4> {
+    let registry = Registry::with_builtin();
+    let mut fx = EffectRunner::new(
+        builtin_effect("shadows").unwrap(),
+        Some(technique),
+        &Capabilities::protok(),
+    )
+    .unwrap();
+    fx.params_mut().apply_assignments(sets).unwrap();
+    fx.render(
+        &Device::new(2).unwrap(),
+        &registry,
+        s,
+        camera,
+        &FrameSettings {
+            width: W,
+            height: H,
+            ssaa: 1,
+        },
+    )
+    .unwrap()
+    .image
+    .read_linear()
+}
+
+fn pixel_at(c: &Camera, p: Vec3) -> usize {
+    let clip = c.projection_matrix(W as f32 / H as f32) * c.view() * p.extend(1.0);
+    let ndc = clip.truncate() / clip.w;
+    let x = ((ndc.x * 0.5 + 0.5) * W as f32) as usize;
+    let y = ((0.5 - ndc.y * 0.5) * H as f32) as usize;
+    y * W as usize + x
+}
+
+/// A point light at (0, 1, 0) with a small box on each side (±x, ±z) at half its height.
+fn point_scene() -> (Scene, Camera) {
+    let mut s = Scene {
+        background: Vec4::new(0.0, 0.0, 0.0, 1.0),
+        ..Scene::default()
+    };
+    let m = s.add_material(Material {
+        roughness: 1.0,
+        ..Material::default()
+    });
+    s.add(Arc::new(procedural::plane(14.0, 1)), m, Mat4::IDENTITY);
+    for d in [Vec3::X, Vec3::NEG_X, Vec3::Z, Vec3::NEG_Z] {
+        s.add(
+            Arc::new(procedural::cube(0.4)),
+            m,
+            Mat4::from_translation(d * 2.0 + Vec3::Y * 0.5),
+        );
+    }
+    s.lights.push(Light {
+        kind: LightKind::Point,
+        color: Vec3::ONE,
+        intensity: 60.0,
+        range: None,
+        position: Vec3::Y,
+        direction: Vec3::NEG_Y,
+    });
+    let cam = Camera::look_at(Vec3::new(0.0, 14.0, 0.01), Vec3::ZERO, 0.9, 0.5, 40.0);
+    (s, cam)
+}
+
+#[test]
+fn a_point_light_casts_shadows_through_every_side_face_of_its_cube_map() {
+    let (s, cam) = point_scene();
+    let img = render_with(&s, &cam, "pcf", &["reflectivity=0"]);
+    let ambient = 0.15;
+    for d in [Vec3::X, Vec3::NEG_X, Vec3::Z, Vec3::NEG_Z] {
+        // From (0, 1, 0) through the box centre (2d, 0.5) the ray meets the floor at 4d.
+        let shadowed = img[pixel_at(&cam, d * 4.0)];
+        assert!(
+            (shadowed.x - ambient).abs() < 1e-3,
+            "behind the box toward {d}: {shadowed}"
+        );
+        // Beside the shadow, as far from the light, the floor is lit.
+        let side = (d * 4.0 + d.cross(Vec3::Y) * 1.5).normalize() * 4.0;
+        let lit = img[pixel_at(&cam, side)];
+        // 60 cd at sqrt(17) m, 14° above the floor: E = 60 / 17 x 1/sqrt(17) on albedo 1/pi.
+        let expected = ambient + 60.0 / 17.0 / 17f32.sqrt() / std::f32::consts::PI;
+        assert!(
+            (lit.x - expected).abs() < 0.03,
+            "beside the shadow toward {d}: {lit}, expected {expected}"
+        );
+    }
+    // Straight below the light (the -Y face) nothing is in the way.
+    assert!(img[pixel_at(&cam, Vec3::new(0.3, 0.0, 0.3))].x > 1.0);
+}
+
+#[test]
+fn every_direction_falls_inside_the_cube_face_it_selects() {
+    use protok_fx::programs::shadow::{cube_face, cube_face_view_projection};
+    let (s, _) = point_scene();
+    let lights = lighting::scene_lights(&s, &s.default_camera());
+    let mut seed = 7u32;
+    let mut rnd = || {
+        seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+        (seed >> 8) as f32 / (1u32 << 24) as f32 * 2.0 - 1.0
+    };
+    for _ in 0..500 {
+        let d = Vec3::new(rnd(), rnd(), rnd());
+        if d.length() < 0.1 {
+            continue;
+        }
+        let p = lights[0].position + d.normalize() * 3.0;
+        let m = cube_face_view_projection(&lights[0], s.bounds().unwrap(), cube_face(d));
+        let c = m * p.extend(1.0);
+        let n = c.truncate() / c.w;
+        assert!(
+            c.w > 0.0 && n.x.abs() <= 1.0001 && n.y.abs() <= 1.0001 && (0.0..=1.0).contains(&n.z),
+            "{d} -> face {} at {n}",
+            cube_face(d)
+        );
+    }
+}
+
+#[test]
+fn the_atlas_holds_one_tile_per_directional_or_spot_light_and_six_per_point_light() {
+    use protok_fx::programs::shadow::shadow_views;
+    let s = protok_scene::builtin::scene("shadow_lights").unwrap();
+    let lights = lighting::scene_lights(&s, &s.default_camera());
+    let views = shadow_views(&lights, s.bounds().unwrap(), None, (3072, 3072));
+    assert_eq!(views.len(), 8); // sun, point (6 faces), spot
+    let faces: Vec<usize> = views
+        .iter()
+        .filter(|v| v.light == 1)
+        .map(|v| v.face)
+        .collect();
+    assert_eq!(faces, vec![0, 1, 2, 3, 4, 5]);
+    for (i, a) in views.iter().enumerate() {
+        assert!(a.origin.0 + a.size <= 3072 && a.origin.1 + a.size <= 3072);
+        assert_eq!(a.size, 1024);
+        for b in &views[i + 1..] {
+            let apart = a.origin.0 + a.size <= b.origin.0
+                || b.origin.0 + b.size <= a.origin.0
+                || a.origin.1 + a.size <= b.origin.1
+                || b.origin.1 + b.size <= a.origin.1;
+            assert!(apart, "tiles {a:?} and {b:?} overlap");
+        }
+    }
+    // One light only: it takes the whole atlas.
+    let one = shadow_views(&lights, s.bounds().unwrap(), Some(2), (3072, 3072));
+    assert_eq!((one.len(), one[0].light, one[0].size), (1, 2, 3072));
+}
+
+/// Pixels in partial shadow (neither lit nor fully shadowed) on the floor.
+fn penumbra_pixels(img: &[Vec4], lit: &[Vec4]) -> usize {
+    img.iter()
+        .zip(lit)
+        .filter(|(p, l)| {
+            l.x > 0.3 && {
+                let t = (p.x - 0.15) / (l.x - 0.15);
+                (0.1..0.9).contains(&t)
+            }
+        })
+        .count()
+}
+
+#[test]
+fn soft_shadows_have_penumbrae_that_grow_with_the_light_size() {
+    let s = scene(true, Vec3::new(0.6, -1.0, 0.2));
+    let cam = s.default_camera();
+    let lit = render_with(
+        &scene(false, Vec3::new(0.6, -1.0, 0.2)),
+        &cam,
+        "pcf",
+        &["reflectivity=0"],
+    );
+    let hard = penumbra_pixels(
+        &render_with(&s, &cam, "pcf", &["reflectivity=0", "pcf_radius=0"]),
+        &lit,
+    );
+    let small = penumbra_pixels(
+        &render_with(&s, &cam, "pcss", &["reflectivity=0", "light_size=0.05"]),
+        &lit,
+    );
+    let large = penumbra_pixels(
+        &render_with(&s, &cam, "pcss", &["reflectivity=0", "light_size=0.2"]),
+        &lit,
+    );
+    assert!(small > hard, "pcss {small} vs hard {hard}");
+    assert!(
+        large > small * 3 / 2,
+        "light size 0.2: {large}, 0.05: {small}"
+    );
+}

@@ -1,8 +1,8 @@
 //! `protok effects`: the built-in effects, their techniques, passes and parameters with
 //! their UI annotations, and the registered programs.
 use protok_fx::{
-    builtin_effect_names, find_effect, Capabilities, Effect, ParamValue, Registry, Repeat,
-    TargetRef,
+    builtin_effect_names, find_effect, Capabilities, Effect, ParamValue, PassView, Registry,
+    Repeat, TargetRef,
 };
 use std::fmt::Write;
 
@@ -59,13 +59,23 @@ pub fn describe(e: &Effect, out: &mut String) {
             let reads: Vec<String> = p.inputs.iter().map(|r| target_name(e, *r)).collect();
             let _ = writeln!(
                 out,
-                "    pass {}: {}/{} draw {:?}{} writes [{}]{}",
+                "    pass {}: {}/{} draw {:?}{}{}{} writes [{}]{}",
                 p.name,
                 p.vertex,
                 p.fragment.as_deref().unwrap_or("depth-only"),
                 p.draw,
-                if p.repeat == Repeat::PerLight {
-                    " per light"
+                match p.repeat {
+                    Repeat::Once => "",
+                    Repeat::PerLight => " per light",
+                    Repeat::PerShadowView => " per shadow view",
+                },
+                if p.view == PassView::Mirror {
+                    " mirrored"
+                } else {
+                    ""
+                },
+                if p.skip_mirrors && p.view != PassView::Mirror {
+                    " without mirrors"
                 } else {
                     ""
                 },

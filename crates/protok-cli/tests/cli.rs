@@ -920,3 +920,33 @@ fn inspect_shows_a_depth_target_such_as_a_shadow_map() {
         .to_rgb8();
     assert!(img.pixels().any(|p| p.0 != [0, 0, 0]));
 }
+
+#[test]
+fn effects_lists_mirrored_passes_shadow_views_and_billboards() {
+    let t = stdout(&ok(&["effects"]));
+    for line in [
+        "pass reflection: standard/standard draw Scene mirrored writes [frame, frame_depth]",
+        "pass scene: standard/standard draw Scene without mirrors writes [frame, frame_depth]",
+        "pass shadow_map: light_view/depth-only draw Scene per shadow view writes [shadow_map]",
+        "pass billboards: billboard/standard draw Billboards writes [frame, frame_depth]",
+        "technique pcss",
+    ] {
+        assert!(t.contains(line), "{line}:\n{t}");
+    }
+}
+
+#[test]
+fn the_shadow_mirror_and_billboard_scenes_render_with_their_effects() {
+    let dir = TempDir::new("scene_effects");
+    for (scene, effect) in [
+        ("point_shadow", "shadows"),
+        ("mirror_floor", "mirror"),
+        ("billboards", "billboards"),
+    ] {
+        let out = dir.s(&format!("{scene}.png"));
+        ok(&[
+            "render", scene, "--effect", effect, "--size", "64x36", "--out", &out,
+        ]);
+        assert!(dir.path(&format!("{scene}.png")).exists());
+    }
+}

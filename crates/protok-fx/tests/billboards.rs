@@ -146,7 +146,8 @@ fn billboards_are_drawn_back_to_front_and_animate_through_their_flipbook() {
         (4, 2),
         2.0,
     );
-    let vs = BillboardVs::new(&s, &context(&params, &material, view, 1.25, &s));
+    let vs =
+        protok_fx::programs::billboard::billboard_vs(&context(&params, &material, view, 1.25, &s));
     let z: Vec<f32> = vs.items.iter().map(|b| b.position.z).collect();
     assert!(z.windows(2).all(|w| w[0] <= w[1]), "farthest first: {z:?}");
     // Frame = floor(time * fps + phase) mod 8, cells row by row.

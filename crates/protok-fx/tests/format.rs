@@ -426,3 +426,30 @@ fn unknown_effects_list_the_builtin_ones() {
         .to_string();
     assert!(s.starts_with("cannot read /no/such/file.fx.toml"), "{s}");
 }
+
+#[test]
+fn pass_views_draw_sources_and_repeats_of_mirrors_billboards_and_shadow_atlases() {
+    let fx = builtin_effect("mirror").unwrap();
+    let t = fx
+        .technique(Some("stencil"), &Capabilities::protok())
+        .unwrap();
+    let names: Vec<&str> = t.passes.iter().map(|p| p.name.as_str()).collect();
+    assert_eq!(
+        names,
+        ["mark", "reflection", "mirror_depth", "scene", "mirror"]
+    );
+    assert_eq!(t.passes[1].view, PassView::Mirror);
+    assert!(
+        t.passes[1].skip_mirrors,
+        "a mirrored pass leaves the mirrors out"
+    );
+    assert!(t.passes[3].skip_mirrors && t.passes[3].view == PassView::Camera);
+    assert_eq!(t.passes[0].draw, DrawSource::Mirrors);
+    let b = builtin_effect("billboards").unwrap();
+    assert_eq!(b.techniques[0].passes[1].draw, DrawSource::Billboards);
+    let s = builtin_effect("shadows").unwrap();
+    assert_eq!(s.techniques[0].passes[0].repeat, Repeat::PerShadowView);
+    let bad = "[effect]\nname = \"x\"\n[[technique]]\nname = \"t\"\n[[technique.pass]]\nname = \"p\"\nfragment = \"standard\"\nview = \"sideways\"\n";
+    let e = err_at(bad, 8, 8);
+    assert!(e.contains("camera") && e.contains("mirror"), "{e}");
+}

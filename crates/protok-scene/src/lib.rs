@@ -19,6 +19,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod billboard;
 pub mod builtin;
 pub mod debug;
 pub mod error;

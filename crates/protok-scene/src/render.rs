@@ -358,6 +358,34 @@ pub fn render(
         )?;
         stats.add(&s);
     }
+    // Billboard sets last, each one instanced draw of the quad, sorted back to front.
+    let (quad, quad_indices) = (
+        crate::billboard::quad_vertices(),
+        crate::billboard::QUAD_INDICES,
+    );
+    for set in &scene.billboards {
+        let material = scene
+            .materials
+            .get(set.material)
+            .unwrap_or(&default_material);
+        let vs = crate::billboard::BillboardVs::new(set, Mat4::IDENTITY, view, vp, 0.0);
+        let fs = StdFs {
+            material,
+            lights: &lights,
+            eye,
+            ambient: Vec3::splat(0.15),
+        };
+        let s = device.draw(
+            &mut RenderTargets::new().color(&mut hdr).depth(&mut depth),
+            &material_pipeline(material),
+            &vs,
+            &fs,
+            &Draw::new(&quad)
+                .indexed(Indices::U32(&quad_indices))
+                .instances(u32::try_from(set.items.len()).unwrap_or(u32::MAX)),
+        )?;
+        stats.add(&s);
+    }
     Ok((resolve(&hdr, ssaa, settings.width, settings.height)?, stats))
 }
 

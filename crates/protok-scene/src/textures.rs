@@ -289,6 +289,85 @@ pub fn sky_cube(size: u32) -> Texture {
     t
 }
 
+/// A tree sprite for axial billboards: a trunk and three layers of foliage on transparent
+/// texels (alpha 0 or 1, for alpha testing), `size` x `size`, `Rgba8Srgb` with mipmaps. The
+/// trunk's foot is at the middle of the bottom row.
+pub fn tree_sprite(size: u32, seed: u32) -> Texture {
+    let s = size as f32;
+    texture_from(
+        size,
+        ColorFormat::Rgba8Srgb,
+        (0..size * size).map(move |i| {
+            let (x, y) = ((i % size) as f32 + 0.5, (i / size) as f32 + 0.5);
+            let (u, v) = (x / s - 0.5, y / s); // u across from the centre, v down from the top
+            let n = fractal_noise(x / s, y / s, size, 3, seed);
+            if u.abs() < 0.045 && v > 0.72 {
+                return (Vec3::new(0.25, 0.16, 0.08) * (0.8 + 0.4 * n)).extend(1.0);
+            }
+            // Three stacked triangles, wider toward the bottom, with ragged edges.
+            for (top, bottom, width) in [(0.02, 0.38, 0.22), (0.2, 0.58, 0.32), (0.4, 0.8, 0.42)] {
+                if v >= top && v <= bottom {
+                    let half = width * (v - top) / (bottom - top) * (0.85 + 0.3 * n);
+                    if u.abs() <= half {
+                        let shade = 0.6 + 0.4 * (1.0 - u.abs() / half.max(1e-3)) * n + 0.2 * v;
+                        return (Vec3::new(0.08, 0.32, 0.1) * shade).extend(1.0);
+                    }
+                }
+            }
+            Vec4::ZERO
+        }),
+    )
+}
+
+/// A soft cloud sprite for world-oriented billboards: white, alpha a noisy blob fading to 0
+/// at the edges, `size` x `size`, `Rgba8Unorm` with mipmaps.
+pub fn cloud_sprite(size: u32, seed: u32) -> Texture {
+    let s = size as f32;
+    texture_from(
+        size,
+        ColorFormat::Rgba8Unorm,
+        (0..size * size).map(move |i| {
+            let (x, y) = ((i % size) as f32 + 0.5, (i / size) as f32 + 0.5);
+            let (u, v) = (x / s * 2.0 - 1.0, y / s * 2.0 - 1.0);
+            let r = (u * u + v * v * 1.6).sqrt();
+            let n = fractal_noise(x / s, y / s, size, 5, seed);
+            let a = (smoothstep(1.0, 0.35, r) * (0.45 + 0.9 * n)).clamp(0.0, 1.0);
+            let grey = 0.82 + 0.18 * (1.0 - v * 0.5) * n;
+            Vec4::new(grey, grey, grey * 1.02, a)
+        }),
+    )
+}
+
+/// A flipbook of a spark burning out, for screen-aligned particles: `cols` x `rows` frames
+/// of `cell` texels each, row by row from the top left; each frame a glowing star that
+/// shrinks and cools from white-yellow to red. `Rgba8Unorm` with mipmaps.
+pub fn spark_flipbook(cell: u32, cols: u32, rows: u32) -> Texture {
+    let size = cell * cols.max(rows);
+    let frames = (cols * rows).max(1) as f32;
+    texture_from(
+        size,
+        ColorFormat::Rgba8Unorm,
+        (0..size * size).map(move |i| {
+            let (x, y) = (i % size, i / size);
+            let (cx, cy) = (x / cell, y / cell);
+            if cx >= cols || cy >= rows {
+                return Vec4::ZERO;
+            }
+            let t = (cy * cols + cx) as f32 / (frames - 1.0).max(1.0);
+            let u = ((x % cell) as f32 + 0.5) / cell as f32 * 2.0 - 1.0;
+            let v = ((y % cell) as f32 + 0.5) / cell as f32 * 2.0 - 1.0;
+            let r = (u * u + v * v).sqrt();
+            let ray = (1.0 - (u * v).abs().sqrt() * 3.0).max(0.0) * smoothstep(1.0, 0.0, r);
+            let glow = smoothstep(0.9 - 0.5 * t, 0.0, r);
+            let a = (glow + ray * 0.6).clamp(0.0, 1.0) * (1.0 - 0.7 * t);
+            let hot = Vec4::new(1.0, 0.95, 0.7, 1.0);
+            let cool = Vec4::new(1.0, 0.3, 0.08, 1.0);
+            let c = hot.lerp(cool, t);
+            Vec4::new(c.x, c.y, c.z, a)
+        }),
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -458,83 +537,4 @@ mod tests {
         let bottom = texel(3, n / 2, n / 2);
         assert!(top.z > top.x && bottom.length() < top.length());
     }
-}
-
-/// A tree sprite for axial billboards: a trunk and three layers of foliage on transparent
-/// texels (alpha 0 or 1, for alpha testing), `size` x `size`, `Rgba8Srgb` with mipmaps. The
-/// trunk's foot is at the middle of the bottom row.
-pub fn tree_sprite(size: u32, seed: u32) -> Texture {
-    let s = size as f32;
-    texture_from(
-        size,
-        ColorFormat::Rgba8Srgb,
-        (0..size * size).map(move |i| {
-            let (x, y) = ((i % size) as f32 + 0.5, (i / size) as f32 + 0.5);
-            let (u, v) = (x / s - 0.5, y / s); // u across from the centre, v down from the top
-            let n = fractal_noise(x / s, y / s, size, 3, seed);
-            if u.abs() < 0.045 && v > 0.72 {
-                return (Vec3::new(0.25, 0.16, 0.08) * (0.8 + 0.4 * n)).extend(1.0);
-            }
-            // Three stacked triangles, wider toward the bottom, with ragged edges.
-            for (top, bottom, width) in [(0.02, 0.38, 0.22), (0.2, 0.58, 0.32), (0.4, 0.8, 0.42)] {
-                if v >= top && v <= bottom {
-                    let half = width * (v - top) / (bottom - top) * (0.85 + 0.3 * n);
-                    if u.abs() <= half {
-                        let shade = 0.6 + 0.4 * (1.0 - u.abs() / half.max(1e-3)) * n + 0.2 * v;
-                        return (Vec3::new(0.08, 0.32, 0.1) * shade).extend(1.0);
-                    }
-                }
-            }
-            Vec4::ZERO
-        }),
-    )
-}
-
-/// A soft cloud sprite for world-oriented billboards: white, alpha a noisy blob fading to 0
-/// at the edges, `size` x `size`, `Rgba8Unorm` with mipmaps.
-pub fn cloud_sprite(size: u32, seed: u32) -> Texture {
-    let s = size as f32;
-    texture_from(
-        size,
-        ColorFormat::Rgba8Unorm,
-        (0..size * size).map(move |i| {
-            let (x, y) = ((i % size) as f32 + 0.5, (i / size) as f32 + 0.5);
-            let (u, v) = (x / s * 2.0 - 1.0, y / s * 2.0 - 1.0);
-            let r = (u * u + v * v * 1.6).sqrt();
-            let n = fractal_noise(x / s, y / s, size, 5, seed);
-            let a = (smoothstep(1.0, 0.35, r) * (0.45 + 0.9 * n)).clamp(0.0, 1.0);
-            let grey = 0.82 + 0.18 * (1.0 - v * 0.5) * n;
-            Vec4::new(grey, grey, grey * 1.02, a)
-        }),
-    )
-}
-
-/// A flipbook of a spark burning out, for screen-aligned particles: `cols` x `rows` frames
-/// of `cell` texels each, row by row from the top left; each frame a glowing star that
-/// shrinks and cools from white-yellow to red. `Rgba8Unorm` with mipmaps.
-pub fn spark_flipbook(cell: u32, cols: u32, rows: u32) -> Texture {
-    let size = cell * cols.max(rows);
-    let frames = (cols * rows).max(1) as f32;
-    texture_from(
-        size,
-        ColorFormat::Rgba8Unorm,
-        (0..size * size).map(move |i| {
-            let (x, y) = (i % size, i / size);
-            let (cx, cy) = (x / cell, y / cell);
-            if cx >= cols || cy >= rows {
-                return Vec4::ZERO;
-            }
-            let t = (cy * cols + cx) as f32 / (frames - 1.0).max(1.0);
-            let u = ((x % cell) as f32 + 0.5) / cell as f32 * 2.0 - 1.0;
-            let v = ((y % cell) as f32 + 0.5) / cell as f32 * 2.0 - 1.0;
-            let r = (u * u + v * v).sqrt();
-            let ray = (1.0 - (u * v).abs().sqrt() * 3.0).max(0.0) * smoothstep(1.0, 0.0, r);
-            let glow = smoothstep(0.9 - 0.5 * t, 0.0, r);
-            let a = (glow + ray * 0.6).clamp(0.0, 1.0) * (1.0 - 0.7 * t);
-            let hot = Vec4::new(1.0, 0.95, 0.7, 1.0);
-            let cool = Vec4::new(1.0, 0.3, 0.08, 1.0);
-            let c = hot.lerp(cool, t);
-            Vec4::new(c.x, c.y, c.z, a)
-        }),
-    )
 }

@@ -438,18 +438,7 @@ pub fn register(r: &mut Registry) {
     r.register_vertex(
         "billboard",
         ProgramInfo::new("quads turned toward the camera (screen-aligned, world-oriented or axial), flipbook frames, sorted back to front (draw = \"billboards\")"),
-        |c: &VertexContext| match c.billboards {
-            Some(set) => billboard::BillboardVs::new(set, c),
-            None => billboard::BillboardVs {
-                items: Vec::new(),
-                kind: protok_scene::scene::BillboardKind::Screen,
-                camera_world: Mat4::IDENTITY,
-                world: Mat4::IDENTITY,
-                view_projection: Mat4::IDENTITY,
-                frames: (1, 1),
-                frame: 0.0,
-            },
-        },
+        billboard::billboard_vs,
     );
     r.register_vertex(
         "fullscreen",

@@ -2,7 +2,6 @@
 //! flipbook frames, and the covered area of a rendered billboard against its projection.
 use glam::{Mat4, Vec2, Vec3, Vec4};
 use protok::Device;
-use protok_fx::programs::billboard::BillboardVs;
 use protok_fx::*;
 use protok_scene::procedural;
 use protok_scene::render::FrameSettings;

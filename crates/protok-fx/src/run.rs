@@ -270,6 +270,7 @@ impl EffectRunner {
         let default_material = Material::default();
         let fullscreen = fullscreen_triangle();
         let fullscreen_indices = [0u32, 1, 2];
+        let quad = quad_vertices();
         for inst in &order {
             let key = Arc::as_ptr(&inst.mesh) as usize;
             self.vertices
@@ -490,7 +491,6 @@ impl EffectRunner {
                                 _ => None,
                             },
                         });
-                        let quad = quad_vertices();
                         let (vertices, indices, instances): (&[StdVertex], &[u32], u32) = match item
                         {
                             DrawItem::Mesh(i) => (

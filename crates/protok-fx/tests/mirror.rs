@@ -2,28 +2,30 @@
 //! the mirrored screen position; nothing behind the mirror reflected; the stencil variant
 //! keeps the reflection inside the mirror.
 use glam::{Mat4, Vec3, Vec4};
-use protok::Device;
 use protok_fx::mirror::{mirror_matrix, MirrorPlane};
-use protok_fx::*;
 use protok_scene::procedural;
-use protok_scene::render::FrameSettings;
 use protok_scene::scene::{AlphaMode, Camera, Material, Scene};
 use std::sync::Arc;
 
+mod common;
+
 const W: u32 = 160;
 const H: u32 = 120;
-
-fn rng(seed: &mut u32) -> f32 {
-    *seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
-    (*seed >> 8) as f32 / (1u32 << 24) as f32 * 2.0 - 1.0
-}
 
 #[test]
 fn the_mirror_matrix_keeps_the_plane_reverses_the_normal_and_is_an_involution() {
     let mut seed = 3;
     for _ in 0..200 {
-        let p = Vec3::new(rng(&mut seed), rng(&mut seed), rng(&mut seed)) * 10.0;
-        let n = Vec3::new(rng(&mut seed), rng(&mut seed), rng(&mut seed));
+        let p = Vec3::new(
+            common::rng(&mut seed),
+            common::rng(&mut seed),
+            common::rng(&mut seed),
+        ) * 10.0;
+        let n = Vec3::new(
+            common::rng(&mut seed),
+            common::rng(&mut seed),
+            common::rng(&mut seed),
+        );
         if n.length() < 0.05 {
             continue;
         }
@@ -92,36 +94,11 @@ fn scene() -> Scene {
 }
 
 fn render(s: &Scene, technique: &str) -> Vec<Vec4> {
-    let registry = Registry::with_builtin();
-    let mut fx = EffectRunner::new(
-        builtin_effect("mirror").unwrap(),
-        Some(technique),
-        &Capabilities::protok(),
-    )
-    .unwrap();
-    fx.render(
-        &Device::new(2).unwrap(),
-        &registry,
-        s,
-        &s.default_camera(),
-        &FrameSettings {
-            width: W,
-            height: H,
-            ssaa: 1,
-        },
-    )
-    .unwrap()
-    .image
-    .read_linear()
+    common::render_effect("mirror", technique, &[], s, &s.default_camera(), (W, H))
 }
 
 fn pixel_of(s: &Scene, p: Vec3) -> usize {
-    let c = s.default_camera();
-    let clip = c.projection_matrix(W as f32 / H as f32) * c.view() * p.extend(1.0);
-    let ndc = clip.truncate() / clip.w;
-    let x = ((ndc.x * 0.5 + 0.5) * W as f32) as usize;
-    let y = ((0.5 - ndc.y * 0.5) * H as f32) as usize;
-    y * W as usize + x
+    common::pixel_at(&s.default_camera(), (W, H), p)
 }
 
 #[test]

@@ -1,13 +1,13 @@
 //! Shadow maps: an occluded point gets constant light only and a lit one does not; shadow
 //! acne covers a bare floor with bias 0 and is gone with the default bias.
 use glam::{Mat4, Vec3, Vec4};
-use protok::Device;
 use protok_fx::programs::shadow::light_view_projection;
 use protok_fx::*;
 use protok_scene::procedural;
-use protok_scene::render::FrameSettings;
 use protok_scene::scene::{Camera, Light, LightKind, Material, Scene};
 use std::sync::Arc;
+
+mod common;
 
 const W: u32 = 160;
 const H: u32 = 120;
@@ -48,37 +48,19 @@ fn scene(with_cube: bool, light_dir: Vec3) -> Scene {
 }
 
 fn render(s: &Scene, technique: &str, sets: &[&str]) -> Vec<Vec4> {
-    let registry = Registry::with_builtin();
-    let mut fx = EffectRunner::new(
-        builtin_effect("shadows").unwrap(),
-        Some(technique),
-        &Capabilities::protok(),
-    )
-    .unwrap();
-    fx.params_mut().apply_assignments(sets).unwrap();
-    let frame = fx
-        .render(
-            &Device::new(2).unwrap(),
-            &registry,
-            s,
-            &s.default_camera(),
-            &FrameSettings {
-                width: W,
-                height: H,
-                ssaa: 1,
-            },
-        )
-        .unwrap();
-    frame.image.read_linear()
+    render_with(s, &s.default_camera(), technique, sets)
+}
+
+fn render_with(s: &Scene, camera: &Camera, technique: &str, sets: &[&str]) -> Vec<Vec4> {
+    common::render_effect("shadows", technique, sets, s, camera, (W, H))
 }
 
 fn pixel_of(s: &Scene, p: Vec3) -> usize {
-    let c = s.default_camera();
-    let clip = c.projection_matrix(W as f32 / H as f32) * c.view() * p.extend(1.0);
-    let ndc = clip.truncate() / clip.w;
-    let x = ((ndc.x * 0.5 + 0.5) * W as f32) as usize;
-    let y = ((0.5 - ndc.y * 0.5) * H as f32) as usize;
-    y * W as usize + x
+    pixel_at(&s.default_camera(), p)
+}
+
+fn pixel_at(c: &Camera, p: Vec3) -> usize {
+    common::pixel_at(c, (W, H), p)
 }
 
 #[test]
@@ -162,39 +144,6 @@ fn light_frusta_contain_the_scene() {
     }
 }
 
-fn render_with(s: &Scene, camera: &Camera, technique: &str, sets: &[&str]) -> Vec<Vec4> {
-    let registry = Registry::with_builtin();
-    let mut fx = EffectRunner::new(
-        builtin_effect("shadows").unwrap(),
-        Some(technique),
-        &Capabilities::protok(),
-    )
-    .unwrap();
-    fx.params_mut().apply_assignments(sets).unwrap();
-    fx.render(
-        &Device::new(2).unwrap(),
-        &registry,
-        s,
-        camera,
-        &FrameSettings {
-            width: W,
-            height: H,
-            ssaa: 1,
-        },
-    )
-    .unwrap()
-    .image
-    .read_linear()
-}
-
-fn pixel_at(c: &Camera, p: Vec3) -> usize {
-    let clip = c.projection_matrix(W as f32 / H as f32) * c.view() * p.extend(1.0);
-    let ndc = clip.truncate() / clip.w;
-    let x = ((ndc.x * 0.5 + 0.5) * W as f32) as usize;
-    let y = ((0.5 - ndc.y * 0.5) * H as f32) as usize;
-    y * W as usize + x
-}
-
 /// A point light at (0, 1, 0) with a small box on each side (±x, ±z) at half its height.
 fn point_scene() -> (Scene, Camera) {
     let mut s = Scene {
@@ -257,10 +206,7 @@ fn every_direction_falls_inside_the_cube_face_it_selects() {
     let (s, _) = point_scene();
     let lights = lighting::scene_lights(&s, &s.default_camera());
     let mut seed = 7u32;
-    let mut rnd = || {
-        seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
-        (seed >> 8) as f32 / (1u32 << 24) as f32 * 2.0 - 1.0
-    };
+    let mut rnd = || common::rng(&mut seed);
     for _ in 0..500 {
         let d = Vec3::new(rnd(), rnd(), rnd());
         if d.length() < 0.1 {

@@ -28,27 +28,61 @@ use protok_scene::render::{StdVaryings, StdVertex};
 /// for a directional light, perspective over the cone for a spot light, `None` for a point
 /// light (see [`cube_face_view_projection`]).
 pub fn light_view_projection(light: &Light, bounds: (Vec3, Vec3)) -> Option<Mat4> {
+    (light.kind != LightType::Point).then(|| frustum(light, bounds, 0).view_projection)
+}
+
+/// One shadow frustum of a light: its matrix, depth range and half width.
+struct Frustum {
+    view_projection: Mat4,
+    near: f32,
+    far: f32,
+    /// World units (orthographic) or the tangent of half the field of view (perspective).
+    half_extent: f32,
+}
+
+/// The frustum of a light's shadow view: orthographic and fitted to the bounds for a
+/// directional light, perspective over the cone for a spot light, cube face `face` of a
+/// point light.
+fn frustum(light: &Light, bounds: (Vec3, Vec3), face: usize) -> Frustum {
     let (lo, hi) = bounds;
-    let centre = (lo + hi) * 0.5;
-    let radius = ((hi - lo).length() * 0.5).max(1e-3);
     let dir = light.direction.normalize_or(Vec3::NEG_Y);
     let up = if dir.y.abs() > 0.99 { Vec3::Z } else { Vec3::Y };
     match light.kind {
         LightType::Directional => {
-            let eye = centre - dir * (radius * 2.0);
-            let view = Mat4::look_at_rh(eye, centre, up);
-            Some(
-                Mat4::orthographic_rh(-radius, radius, -radius, radius, radius * 0.5, radius * 3.5)
+            let centre = (lo + hi) * 0.5;
+            let radius = ((hi - lo).length() * 0.5).max(1e-3);
+            let (near, far) = (radius * 0.5, radius * 3.5);
+            let view = Mat4::look_at_rh(centre - dir * (radius * 2.0), centre, up);
+            Frustum {
+                view_projection: Mat4::orthographic_rh(-radius, radius, -radius, radius, near, far)
                     * view,
-            )
+                near,
+                far,
+                half_extent: radius,
+            }
         }
         LightType::Spot => {
             let (near, far) = local_depth_range(light, bounds);
             let view = Mat4::look_at_rh(light.position, light.position + dir, up);
             let fov = (2.0 * light.cos_outer.clamp(-1.0, 1.0).acos()).clamp(0.1, 3.0);
-            Some(Mat4::perspective_rh(fov, 1.0, near, far) * view)
+            Frustum {
+                view_projection: Mat4::perspective_rh(fov, 1.0, near, far) * view,
+                near,
+                far,
+                half_extent: (fov * 0.5).tan(),
+            }
         }
-        LightType::Point => None,
+        LightType::Point => {
+            let (near, far) = local_depth_range(light, bounds);
+            let (dir, up) = CUBE_FACES[face % 6];
+            Frustum {
+                view_projection: Mat4::perspective_rh(std::f32::consts::FRAC_PI_2, 1.0, near, far)
+                    * Mat4::look_at_rh(light.position, light.position + dir, up),
+                near,
+                far,
+                half_extent: 1.0,
+            }
+        }
     }
 }
 
@@ -97,10 +131,15 @@ pub fn cube_face(d: Vec3) -> usize {
 /// World-to-clip matrix of face `face` of a point light's cube shadow map: a 90° square
 /// frustum from the light along the face's axis.
 pub fn cube_face_view_projection(light: &Light, bounds: (Vec3, Vec3), face: usize) -> Mat4 {
-    let (near, far) = local_depth_range(light, bounds);
-    let (dir, up) = CUBE_FACES[face % 6];
-    Mat4::perspective_rh(std::f32::consts::FRAC_PI_2, 1.0, near, far)
-        * Mat4::look_at_rh(light.position, light.position + dir, up)
+    frustum(
+        &Light {
+            kind: LightType::Point,
+            ..*light
+        },
+        bounds,
+        face,
+    )
+    .view_projection
 }
 
 /// One view a shadow map is rendered from: a light (and a cube face of a point light), its
@@ -177,40 +216,20 @@ pub fn shadow_views(
         if only.is_some_and(|o| o != i) {
             continue;
         }
-        let mut push = |face: usize, m: Mat4, near: f32, far: f32, half_extent: f32| {
+        let faces = if l.kind == LightType::Point { 6 } else { 1 };
+        for face in 0..faces {
+            let f = frustum(l, bounds, face);
             views.push(ShadowView {
                 light: i,
                 face,
-                view_projection: m,
+                view_projection: f.view_projection,
                 origin: (0, 0),
                 size: 0,
-                near,
-                far,
+                near: f.near,
+                far: f.far,
                 perspective: l.kind != LightType::Directional,
-                half_extent,
-            })
-        };
-        match l.kind {
-            LightType::Directional => {
-                let (lo, hi) = bounds;
-                let radius = ((hi - lo).length() * 0.5).max(1e-3);
-                if let Some(m) = light_view_projection(l, bounds) {
-                    push(0, m, radius * 0.5, radius * 3.5, radius);
-                }
-            }
-            LightType::Spot => {
-                let (near, far) = local_depth_range(l, bounds);
-                let fov = (2.0 * l.cos_outer.clamp(-1.0, 1.0).acos()).clamp(0.1, 3.0);
-                if let Some(m) = light_view_projection(l, bounds) {
-                    push(0, m, near, far, (fov * 0.5).tan());
-                }
-            }
-            LightType::Point => {
-                let (near, far) = local_depth_range(l, bounds);
-                for f in 0..6 {
-                    push(f, cube_face_view_projection(l, bounds, f), near, far, 1.0);
-                }
-            }
+                half_extent: f.half_extent,
+            });
         }
     }
     let n = views.len() as u32;

@@ -8,14 +8,17 @@
 //! setup data stays small. Every stage's result is independent of the thread count.
 use crate::clip::{ClipPlanes, ClipVertex};
 use crate::error::{Error, Result};
-use crate::input::{assemble, main_vertices, Draw};
+use crate::geometry::{strips_to_list, GeometryEmitter, GeometryInput, GeometryShader};
+use crate::input::{assemble, main_vertices, Assembled, Draw};
 use crate::pipeline::{Pipeline, PrimitiveKind, Viewport, MAX_CLIP_DISTANCES, MAX_COLOR_TARGETS};
 use crate::raster::{
     rasterize, tile_origin, BackEnd, DepthCtx, RasterStats, TargetCtx, TileTargets,
 };
 use crate::resources::target::{ColorTarget, DepthStencilTarget, TileGrid, TILE_PIXELS};
 use crate::setup::{bin, RasterPrim, SetupState, WindowVertex};
-use crate::shader::{FragmentShader, VertexShader};
+use crate::shader::{FragmentShader, VertexOutput, VertexShader};
+use crate::stream::{StreamOutput, StreamStats};
+use crate::varyings::Varyings;
 use glam::Vec4;
 use rayon::prelude::*;
 
@@ -128,8 +131,16 @@ pub struct DrawStats {
     /// Primitives assembled (all instances).
     pub primitives_in: u64,
     /// Triangles (lines and points count 2 each) handed to the rasterizer after clipping and
-    /// culling.
+    /// culling (of the geometry stage's output, when the draw has one).
     pub primitives_rasterized: u64,
+    /// Geometry program invocations (input primitives times invocations).
+    pub geometry_invocations: u64,
+    /// Primitives the geometry stage emitted (strips counted as their primitives).
+    pub geometry_primitives: u64,
+    /// Vertices emitted past a geometry program's `MAX_VERTICES`, dropped.
+    pub geometry_vertices_dropped: u64,
+    /// Stream output counters (primitives written and needed).
+    pub stream: StreamStats,
     /// Back-end counters.
     pub raster: RasterStats,
 }
@@ -140,6 +151,10 @@ impl DrawStats {
         self.vertices_shaded += o.vertices_shaded;
         self.primitives_in += o.primitives_in;
         self.primitives_rasterized += o.primitives_rasterized;
+        self.geometry_invocations += o.geometry_invocations;
+        self.geometry_primitives += o.geometry_primitives;
+        self.geometry_vertices_dropped += o.geometry_vertices_dropped;
+        self.stream.add(&o.stream);
         self.raster.add(&o.raster);
     }
 }
@@ -202,16 +217,170 @@ impl Device {
         VS: VertexShader,
         FS: FragmentShader<Varyings = VS::Varyings>,
     {
-        let grid = targets.grid()?;
-        let vp = pipeline
-            .viewport
-            .unwrap_or(Viewport::full(grid.width, grid.height));
-        validate_viewport(&vp)?;
-        let rect = drawable_rect(&vp, pipeline, &grid)?;
+        self.execute(Some(targets), pipeline, vs, &NoGeometry, fs, draw, None)
+    }
+
+    /// A draw call with a geometry stage: `gs` runs on every assembled primitive (with its
+    /// adjacent vertices when the topology has adjacency) and its output primitives are
+    /// clipped, rasterized and shaded by `fs`. Errors and robust behaviour as
+    /// [`draw`](Self::draw); vertices a geometry program emits past its `MAX_VERTICES` are
+    /// dropped (counted in [`DrawStats::geometry_vertices_dropped`]).
+    pub fn draw_geometry<VS, GS, FS>(
+        &self,
+        targets: &mut RenderTargets,
+        pipeline: &Pipeline,
+        vs: &VS,
+        gs: &GS,
+        fs: &FS,
+        draw: &Draw<VS::Vertex>,
+    ) -> Result<DrawStats>
+    where
+        VS: VertexShader,
+        GS: GeometryShader<In = VS::Varyings>,
+        FS: FragmentShader<Varyings = GS::Out>,
+    {
+        self.execute(
+            Some(targets),
+            pipeline,
+            vs,
+            &WithGeometry(gs),
+            fs,
+            draw,
+            None,
+        )
+    }
+
+    /// A draw call whose vertex-stage primitives are also captured by `stream` (and
+    /// rasterized unless [`Pipeline::rasterizer_discard`] is set).
+    pub fn draw_stream<VS, FS>(
+        &self,
+        targets: &mut RenderTargets,
+        pipeline: &Pipeline,
+        vs: &VS,
+        fs: &FS,
+        draw: &Draw<VS::Vertex>,
+        stream: &mut StreamOutput<VS::Varyings>,
+    ) -> Result<DrawStats>
+    where
+        VS: VertexShader,
+        FS: FragmentShader<Varyings = VS::Varyings>,
+    {
+        self.execute(
+            Some(targets),
+            pipeline,
+            vs,
+            &NoGeometry,
+            fs,
+            draw,
+            Some(stream),
+        )
+    }
+
+    /// A draw call with a geometry stage whose output is captured by `stream` as well as
+    /// rasterized (unless [`Pipeline::rasterizer_discard`] is set).
+    #[allow(clippy::too_many_arguments)]
+    pub fn draw_geometry_stream<VS, GS, FS>(
+        &self,
+        targets: &mut RenderTargets,
+        pipeline: &Pipeline,
+        vs: &VS,
+        gs: &GS,
+        fs: &FS,
+        draw: &Draw<VS::Vertex>,
+        stream: &mut StreamOutput<GS::Out>,
+    ) -> Result<DrawStats>
+    where
+        VS: VertexShader,
+        GS: GeometryShader<In = VS::Varyings>,
+        FS: FragmentShader<Varyings = GS::Out>,
+    {
+        self.execute(
+            Some(targets),
+            pipeline,
+            vs,
+            &WithGeometry(gs),
+            fs,
+            draw,
+            Some(stream),
+        )
+    }
+
+    /// Stream output only (rasterizer discard, no targets): the vertex stage's primitives
+    /// are written to `stream`'s buffers. The GPGPU pass of the pipeline.
+    pub fn stream_out<VS: VertexShader>(
+        &self,
+        pipeline: &Pipeline,
+        vs: &VS,
+        draw: &Draw<VS::Vertex>,
+        stream: &mut StreamOutput<VS::Varyings>,
+    ) -> Result<DrawStats> {
+        let fs = NoFragments(std::marker::PhantomData);
+        self.execute(None, pipeline, vs, &NoGeometry, &fs, draw, Some(stream))
+    }
+
+    /// Stream output of a geometry stage only (rasterizer discard, no targets): e.g. one
+    /// step of geometry grown by repeated passes.
+    pub fn stream_out_geometry<VS, GS>(
+        &self,
+        pipeline: &Pipeline,
+        vs: &VS,
+        gs: &GS,
+        draw: &Draw<VS::Vertex>,
+        stream: &mut StreamOutput<GS::Out>,
+    ) -> Result<DrawStats>
+    where
+        VS: VertexShader,
+        GS: GeometryShader<In = VS::Varyings>,
+    {
+        let fs = NoFragments(std::marker::PhantomData);
+        self.execute(
+            None,
+            pipeline,
+            vs,
+            &WithGeometry(gs),
+            &fs,
+            draw,
+            Some(stream),
+        )
+    }
+
+    /// Every draw call: input assembly, vertex stage, then per instance group and batch the
+    /// front end (geometry, stream output, clip, setup, binning) and the back end.
+    #[allow(clippy::too_many_arguments)]
+    fn execute<VS, G, FS>(
+        &self,
+        targets: Option<&mut RenderTargets>,
+        pipeline: &Pipeline,
+        vs: &VS,
+        geometry: &G,
+        fs: &FS,
+        draw: &Draw<VS::Vertex>,
+        stream: Option<&mut StreamOutput<G::Out>>,
+    ) -> Result<DrawStats>
+    where
+        VS: VertexShader,
+        G: Stage<VS::Varyings>,
+        FS: FragmentShader<Varyings = G::Out>,
+    {
+        let mut raster_ctx = None;
+        let mut vp = pipeline.viewport.unwrap_or(Viewport::full(1, 1));
+        if let Some(t) = targets.as_deref() {
+            let grid = t.grid()?;
+            vp = pipeline
+                .viewport
+                .unwrap_or(Viewport::full(grid.width, grid.height));
+            validate_viewport(&vp)?;
+            let rect = drawable_rect(&vp, pipeline, &grid)?;
+            if !pipeline.rasterizer_discard {
+                let depth_format = t.depth.as_ref().map(|d| d.format);
+                let setup = SetupState::new(&vp, rect, &pipeline.raster, depth_format)
+                    .with_framebuffer_height(grid.height);
+                raster_ctx = Some((grid, setup, back_end::<FS>(t, pipeline, &vp)));
+            }
+        }
         let asm = assemble(draw, pipeline.topology, pipeline.primitive_restart)?;
         let mut stats = DrawStats::default();
-        let nprims = asm.len();
-        if nprims == 0 || draw.instance_count == 0 {
+        if asm.is_empty() || draw.instance_count == 0 {
             return Ok(stats);
         }
         let span = (asm.max_id - asm.min_id) as usize + 1;
@@ -224,113 +393,88 @@ impl Device {
         } else {
             None
         };
-
-        let raster = &pipeline.raster;
-        let planes = ClipPlanes::new(raster, &vp);
-        let depth_format = targets.depth.as_ref().map(|d| d.format);
-        let setup =
-            SetupState::new(&vp, rect, raster, depth_format).with_framebuffer_height(grid.height);
-        let be = back_end::<FS>(targets, pipeline, &vp);
+        let planes = ClipPlanes::new(&pipeline.raster, &vp);
+        let mut run = Run {
+            pipeline,
+            fs,
+            draw,
+            asm: &asm,
+            used: used.as_deref(),
+            span,
+            planes: &planes,
+            raster: match (raster_ctx.as_ref(), targets) {
+                (Some((grid, setup, be)), Some(t)) => Some((t, grid, setup, be)),
+                _ => None,
+            },
+            stream,
+            stream_stopped: false,
+            stats: &mut stats,
+        };
         // Shaded vertices carry clip distances only when the draw uses them (smaller
         // vertices for the common case: less memory traffic in the front end).
-        if raster.clip_distances > 0 {
-            self.run_instances::<VS, FS, MAX_CLIP_DISTANCES>(
-                targets,
-                pipeline,
-                vs,
-                fs,
-                draw,
-                &asm,
-                used.as_deref(),
-                span,
-                &planes,
-                &setup,
-                &be,
-                &grid,
-                &mut stats,
-            );
+        if pipeline.raster.clip_distances > 0 {
+            self.run_instances::<VS, G, FS, MAX_CLIP_DISTANCES>(vs, geometry, &mut run);
         } else {
-            self.run_instances::<VS, FS, 0>(
-                targets,
-                pipeline,
-                vs,
-                fs,
-                draw,
-                &asm,
-                used.as_deref(),
-                span,
-                &planes,
-                &setup,
-                &be,
-                &grid,
-                &mut stats,
-            );
+            self.run_instances::<VS, G, FS, 0>(vs, geometry, &mut run);
         }
         Ok(stats)
     }
 
     /// The vertex stage and the batches of every instance group of a draw; `D` is the number
     /// of clip distances the shaded vertices keep.
-    #[allow(clippy::too_many_arguments)]
-    fn run_instances<VS, FS, const D: usize>(
+    fn run_instances<VS, G, FS, const D: usize>(
         &self,
-        targets: &mut RenderTargets,
-        pipeline: &Pipeline,
         vs: &VS,
-        fs: &FS,
-        draw: &Draw<VS::Vertex>,
-        asm: &crate::input::Assembled,
-        used: Option<&[bool]>,
-        span: usize,
-        planes: &ClipPlanes,
-        setup: &SetupState,
-        be: &BackEnd,
-        grid: &TileGrid,
-        stats: &mut DrawStats,
+        geometry: &G,
+        run: &mut Run<'_, '_, '_, VS::Vertex, G::Out, FS>,
     ) where
         VS: VertexShader,
-        FS: FragmentShader<Varyings = VS::Varyings>,
+        G: Stage<VS::Varyings>,
+        FS: FragmentShader<Varyings = G::Out>,
     {
+        let asm = run.asm;
         let nprims = asm.len();
-        let group = (VERTEX_BUDGET / span).max(1) as u32;
+        let group = (VERTEX_BUDGET / run.span).max(1) as u32;
         let mut shaded: Vec<ClipVertex<VS::Varyings, D>> = Vec::new();
         let mut inst = 0u32;
+        let draw = run.draw;
+        // Input primitives per batch and per front-end chunk, smaller when a geometry
+        // program multiplies them.
+        let grow = geometry.expansion().max(1);
+        let batch = (BATCH_PRIMS / grow).max(256);
+        let chunk = (CHUNK_PRIMS / grow).max(32);
+        let busy = run.raster.is_some() || run.stream.is_some() || geometry.has_effects();
         while inst < draw.instance_count {
             let n_inst = group.min(draw.instance_count - inst);
-            stats.vertices_shaded += self.pool.install(|| {
+            let first_instance = draw.first_instance.wrapping_add(inst);
+            run.stats.vertices_shaded += self.pool.install(|| {
                 crate::vertex::shade_vertices(
                     vs,
                     draw.vertices,
                     asm.min_id,
-                    span,
-                    used,
-                    draw.first_instance.wrapping_add(inst),
+                    run.span,
+                    run.used,
+                    first_instance,
                     n_inst,
-                    planes,
+                    run.planes,
                     &mut shaded,
                 )
             });
             let total = nprims * n_inst as usize;
-            stats.primitives_in += total as u64;
-            if !pipeline.rasterizer_discard {
+            run.stats.primitives_in += total as u64;
+            if busy {
+                let src = geometry.source(SourceCtx {
+                    asm,
+                    shaded: &shaded,
+                    span: run.span,
+                    topology: run.pipeline.topology,
+                    planes: run.planes,
+                    first_instance,
+                });
                 let mut start = 0;
                 while start < total {
-                    let end = (start + BATCH_PRIMS).min(total);
-                    let (n, rs) = self.run_batch::<FS, D>(
-                        targets,
-                        grid,
-                        be,
-                        setup,
-                        planes,
-                        pipeline,
-                        fs,
-                        asm,
-                        &shaded,
-                        span,
-                        start..end,
-                    );
-                    stats.primitives_rasterized += n;
-                    stats.raster.add(&rs);
+                    let end = (start + batch).min(total);
+                    self.run_batch::<_, FS, D>(&src, run, start..end, chunk);
                     start = end;
                 }
             }
@@ -338,80 +482,106 @@ impl Device {
         }
     }
 
-    /// Front end then back end for primitives `range` of the current instance group.
-    #[allow(clippy::too_many_arguments)]
-    fn run_batch<FS: FragmentShader, const D: usize>(
+    /// Front end then stream output then back end for input primitives `range` of the
+    /// current instance group.
+    fn run_batch<S, FS, const D: usize>(
         &self,
-        targets: &mut RenderTargets,
-        grid: &TileGrid,
-        be: &BackEnd,
-        setup: &SetupState,
-        planes: &ClipPlanes,
-        pipeline: &Pipeline,
-        fs: &FS,
-        asm: &crate::input::Assembled,
-        shaded: &[ClipVertex<FS::Varyings, D>],
-        span: usize,
+        src: &S,
+        run: &mut Run<'_, '_, '_, impl Copy, S::Out, FS>,
         range: std::ops::Range<usize>,
-    ) -> (u64, RasterStats) {
-        let nprims = asm.len();
-        let ntiles = grid.tile_count();
-        let topology = pipeline.topology;
-        let kind = topology.primitive();
-        let mains = main_vertices(topology);
-        let chunk_starts: Vec<usize> = range.clone().step_by(CHUNK_PRIMS).collect();
-        let chunks: Vec<Chunk<FS::Varyings>> = self.pool.install(|| {
+        chunk: usize,
+    ) where
+        S: PrimSource<D>,
+        FS: FragmentShader<Varyings = S::Out>,
+    {
+        let kind = src.kind();
+        let capture = run.stream.is_some();
+        let setup = run.raster.as_ref().map(|r| (r.1, r.2));
+        let planes = run.planes;
+        let chunk_starts: Vec<usize> = range.clone().step_by(chunk).collect();
+        let outs: Vec<FrontOut<S::Out, D>> = self.pool.install(|| {
             chunk_starts
                 .par_iter()
                 .map(|&s| {
-                    let e = (s + CHUNK_PRIMS).min(range.end);
-                    let mut prims: Vec<RasterPrim<FS::Varyings>> =
-                        Vec::with_capacity((e - s) + (e - s) / 4);
-                    let mut poly: Vec<ClipVertex<FS::Varyings, D>> = Vec::new();
-                    let mut win: Vec<WindowVertex<FS::Varyings>> = Vec::new();
+                    let e = (s + chunk).min(range.end);
+                    let mut prims: Vec<RasterPrim<S::Out>> = Vec::new();
+                    let mut captured: Vec<ClipVertex<S::Out, D>> = Vec::new();
+                    let mut poly: Vec<ClipVertex<S::Out, D>> = Vec::new();
+                    let mut win: Vec<WindowVertex<S::Out>> = Vec::new();
+                    let mut scratch = S::Scratch::default();
+                    let per = kind_vertices(kind);
                     for p in s..e {
-                        let inst = p / nprims;
-                        let k = p % nprims;
-                        let ids = &asm.ids[k * asm.stride..(k + 1) * asm.stride];
-                        let v =
-                            |j: usize| &shaded[inst * span + (ids[mains[j]] - asm.min_id) as usize];
-                        let prim_id = k as u32;
-                        match kind {
-                            PrimitiveKind::Triangle => {
-                                let (a, b, c) = (v(0), v(1), v(2));
-                                win.clear();
-                                if a.outcode | b.outcode | c.outcode == 0 {
-                                    // Trivially inside every plane: no copy, no clipping.
-                                    win.extend([a, b, c].into_iter().map(|c| setup.to_window(c)));
-                                } else {
-                                    planes.clip_triangle([a, b, c], &mut poly);
-                                    win.extend(poly.iter().map(|c| setup.to_window(c)));
+                        src.each(p, &mut scratch, |v, prim_id| {
+                            if capture {
+                                captured.extend(v[..per].iter().map(|c| **c));
+                            }
+                            let Some((_, setup)) = setup else { return };
+                            match kind {
+                                PrimitiveKind::Triangle => {
+                                    let [a, b, c] = v;
+                                    win.clear();
+                                    if a.outcode | b.outcode | c.outcode == 0 {
+                                        // Trivially inside every plane: no copy, no clipping.
+                                        win.extend(
+                                            [a, b, c].into_iter().map(|c| setup.to_window(c)),
+                                        );
+                                    } else {
+                                        planes.clip_triangle([a, b, c], &mut poly);
+                                        win.extend(poly.iter().map(|c| setup.to_window(c)));
+                                    }
+                                    if win.len() >= 3 {
+                                        setup.polygon(&win, prim_id, &mut prims);
+                                    }
                                 }
-                                if win.len() >= 3 {
-                                    setup.polygon(&win, prim_id, &mut prims);
+                                PrimitiveKind::Line => {
+                                    if let Some((a, b)) = planes.clip_line(v[0], v[1]) {
+                                        let (wa, wb) = (setup.to_window(&a), setup.to_window(&b));
+                                        setup.line(&wa, &wb, true, prim_id, &mut prims);
+                                    }
+                                }
+                                PrimitiveKind::Point => {
+                                    if planes.keeps_point(v[0]) {
+                                        let w = setup.to_window(v[0]);
+                                        setup.point(&w, true, prim_id, &mut prims);
+                                    }
                                 }
                             }
-                            PrimitiveKind::Line => {
-                                if let Some((a, b)) = planes.clip_line(v(0), v(1)) {
-                                    let (wa, wb) = (setup.to_window(&a), setup.to_window(&b));
-                                    setup.line(&wa, &wb, true, prim_id, &mut prims);
-                                }
-                            }
-                            PrimitiveKind::Point => {
-                                if planes.keeps_point(v(0)) {
-                                    let w = setup.to_window(v(0));
-                                    setup.point(&w, true, prim_id, &mut prims);
-                                }
-                            }
-                        }
+                        });
                     }
-                    Chunk::new(prims, grid, ntiles)
+                    FrontOut {
+                        chunk: setup.map(|(grid, _)| Chunk::new(prims, grid, grid.tile_count())),
+                        captured,
+                        counters: S::counters(&scratch),
+                    }
                 })
                 .collect()
         });
+        for o in &outs {
+            run.stats.geometry_invocations += o.counters.invocations;
+            run.stats.geometry_primitives += o.counters.primitives;
+            run.stats.geometry_vertices_dropped += o.counters.dropped;
+        }
+        if let Some(so) = run.stream.as_deref_mut() {
+            let per = kind_vertices(kind);
+            let mut st = StreamStats::default();
+            for o in &outs {
+                so.write_primitives(
+                    o.captured.iter().map(to_output),
+                    per,
+                    &mut run.stream_stopped,
+                    &mut st,
+                );
+            }
+            run.stats.stream.add(&st);
+        }
+        let Some((targets, grid, _, be)) = run.raster.as_mut() else {
+            return;
+        };
+        let chunks: Vec<Chunk<S::Out>> = outs.into_iter().filter_map(|o| o.chunk).collect();
         let rasterized: u64 = chunks.iter().map(|c| c.prims.len() as u64).sum();
+        run.stats.primitives_rasterized += rasterized;
         if rasterized == 0 {
-            return (0, RasterStats::default());
+            return;
         }
         let tiles = split_tiles(targets, grid);
         // The merge specialisation this draw runs (see `raster::merge_kind`).
@@ -427,6 +597,8 @@ impl Device {
             | if be.stencil.is_some() { STENCIL } else { 0 }
             | if fast { FAST_RGBA8 } else { 0 }
             | if blend_rgba8 { BLEND_RGBA8 } else { 0 };
+        let fs = run.fs;
+        let be: &BackEnd = be;
         let stats = self.pool.install(|| match kind {
             0 => raster_tiles::<FS, 0>(fs, be, &chunks, tiles),
             1 => raster_tiles::<FS, 1>(fs, be, &chunks, tiles),
@@ -441,7 +613,284 @@ impl Device {
             10 => raster_tiles::<FS, 10>(fs, be, &chunks, tiles),
             _ => raster_tiles::<FS, 11>(fs, be, &chunks, tiles),
         });
-        (rasterized, stats)
+        run.stats.raster.add(&stats);
+    }
+}
+
+/// The state of one draw shared by its instance groups and batches.
+struct Run<'r, 't, 'so, Vx, V, FS> {
+    pipeline: &'r Pipeline,
+    fs: &'r FS,
+    draw: &'r Draw<'r, Vx>,
+    asm: &'r Assembled,
+    used: Option<&'r [bool]>,
+    span: usize,
+    planes: &'r ClipPlanes,
+    raster: Option<(
+        &'r mut RenderTargets<'t>,
+        &'r TileGrid,
+        &'r SetupState,
+        &'r BackEnd,
+    )>,
+    stream: Option<&'r mut StreamOutput<'so, V>>,
+    /// Stream output overflowed earlier in this draw: nothing more is written.
+    stream_stopped: bool,
+    stats: &'r mut DrawStats,
+}
+
+/// Vertices of one primitive of a kind.
+fn kind_vertices(k: PrimitiveKind) -> usize {
+    match k {
+        PrimitiveKind::Point => 1,
+        PrimitiveKind::Line => 2,
+        PrimitiveKind::Triangle => 3,
+    }
+}
+
+/// A shaded vertex as the programs see it (clip distances past `D` are zero).
+#[inline]
+fn to_output<V: Copy, const D: usize>(c: &ClipVertex<V, D>) -> VertexOutput<V> {
+    let mut o = VertexOutput::new(c.pos, c.var);
+    o.clip_distances[..D].copy_from_slice(&c.dist);
+    o
+}
+
+/// What one front-end chunk produced.
+struct FrontOut<V, const D: usize> {
+    /// Set-up primitives and bins (when the draw rasterizes).
+    chunk: Option<Chunk<V>>,
+    /// Vertices for stream output, whole primitives in order (when the draw captures).
+    captured: Vec<ClipVertex<V, D>>,
+    counters: GeometryCounters,
+}
+
+/// Geometry-stage counters of a chunk.
+#[derive(Clone, Copy, Default)]
+struct GeometryCounters {
+    invocations: u64,
+    primitives: u64,
+    dropped: u64,
+}
+
+/// What the front end needs to find an instance group's primitives.
+struct SourceCtx<'s, V, const D: usize> {
+    asm: &'s Assembled,
+    shaded: &'s [ClipVertex<V, D>],
+    span: usize,
+    topology: crate::pipeline::Topology,
+    planes: &'s ClipPlanes,
+    first_instance: u32,
+}
+
+/// The primitives that leave the pre-raster stages, by input primitive.
+trait PrimSource<const D: usize>: Sync {
+    /// Their varyings.
+    type Out: Varyings;
+    /// Per-chunk working memory (and counters).
+    type Scratch: Default;
+    /// Their kind.
+    fn kind(&self) -> PrimitiveKind;
+    /// Calls `f` with the vertices (the first 1, 2 or 3 used) and primitive id of every
+    /// primitive that input primitive `p` (instance-major) becomes, in order.
+    fn each<F>(&self, p: usize, scratch: &mut Self::Scratch, f: F)
+    where
+        F: FnMut([&ClipVertex<Self::Out, D>; 3], u32);
+    /// The chunk's counters.
+    fn counters(scratch: &Self::Scratch) -> GeometryCounters;
+}
+
+/// The optional geometry stage of a draw, as a factory of primitive sources.
+trait Stage<In: Varyings>: Sync {
+    /// Varyings after the stage.
+    type Out: Varyings;
+    /// Most output primitives per input primitive.
+    fn expansion(&self) -> usize;
+    /// Whether running the stage matters even when nothing is rasterized or captured
+    /// (it does not: programs have no side effects; counters only).
+    fn has_effects(&self) -> bool {
+        false
+    }
+    /// The primitives of one instance group.
+    fn source<'s, const D: usize>(
+        &'s self,
+        ctx: SourceCtx<'s, In, D>,
+    ) -> impl PrimSource<D, Out = Self::Out> + 's
+    where
+        In: 's;
+}
+
+/// No geometry stage: the assembled primitives themselves.
+struct NoGeometry;
+
+struct AssembledPrims<'s, V, const D: usize> {
+    ctx: SourceCtx<'s, V, D>,
+    nprims: usize,
+    mains: &'static [usize],
+}
+
+impl<V: Varyings, const D: usize> PrimSource<D> for AssembledPrims<'_, V, D> {
+    type Out = V;
+    type Scratch = ();
+    fn kind(&self) -> PrimitiveKind {
+        self.ctx.topology.primitive()
+    }
+    #[inline]
+    fn each<F>(&self, p: usize, _: &mut (), mut f: F)
+    where
+        F: FnMut([&ClipVertex<V, D>; 3], u32),
+    {
+        let (asm, inst, k) = (self.ctx.asm, p / self.nprims, p % self.nprims);
+        let ids = &asm.ids[k * asm.stride..(k + 1) * asm.stride];
+        let m = self.mains;
+        let v = |j: usize| {
+            &self.ctx.shaded
+                [inst * self.ctx.span + (ids[m[j.min(m.len() - 1)]] - asm.min_id) as usize]
+        };
+        f([v(0), v(1), v(2)], k as u32);
+    }
+    fn counters(_: &()) -> GeometryCounters {
+        GeometryCounters::default()
+    }
+}
+
+impl<In: Varyings> Stage<In> for NoGeometry {
+    type Out = In;
+    fn expansion(&self) -> usize {
+        1
+    }
+    fn source<'s, const D: usize>(
+        &'s self,
+        ctx: SourceCtx<'s, In, D>,
+    ) -> impl PrimSource<D, Out = In> + 's
+    where
+        In: 's,
+    {
+        AssembledPrims {
+            nprims: ctx.asm.len(),
+            mains: main_vertices(ctx.topology),
+            ctx,
+        }
+    }
+}
+
+/// A geometry program between the vertex stage and the rest.
+struct WithGeometry<'g, GS>(&'g GS);
+
+struct GeometryPrims<'s, GS: GeometryShader, const D: usize> {
+    gs: &'s GS,
+    ctx: SourceCtx<'s, GS::In, D>,
+    nprims: usize,
+}
+
+/// Working memory of a geometry chunk.
+struct GeometryScratch<I, O, const D: usize> {
+    input: Vec<VertexOutput<I>>,
+    emitted: Vec<VertexOutput<O>>,
+    strips: Vec<u32>,
+    list: Vec<u32>,
+    clipped: Vec<ClipVertex<O, D>>,
+    counters: GeometryCounters,
+}
+
+impl<I, O, const D: usize> Default for GeometryScratch<I, O, D> {
+    fn default() -> Self {
+        GeometryScratch {
+            input: Vec::new(),
+            emitted: Vec::new(),
+            strips: Vec::new(),
+            list: Vec::new(),
+            clipped: Vec::new(),
+            counters: GeometryCounters::default(),
+        }
+    }
+}
+
+impl<GS: GeometryShader, const D: usize> PrimSource<D> for GeometryPrims<'_, GS, D> {
+    type Out = GS::Out;
+    type Scratch = GeometryScratch<GS::In, GS::Out, D>;
+    fn kind(&self) -> PrimitiveKind {
+        GS::OUTPUT.primitive()
+    }
+    fn each<F>(&self, p: usize, s: &mut Self::Scratch, mut f: F)
+    where
+        F: FnMut([&ClipVertex<GS::Out, D>; 3], u32),
+    {
+        let (asm, inst, k) = (self.ctx.asm, p / self.nprims, p % self.nprims);
+        let ids = &asm.ids[k * asm.stride..(k + 1) * asm.stride];
+        s.input.clear();
+        s.input.extend(ids.iter().map(|&id| {
+            to_output(&self.ctx.shaded[inst * self.ctx.span + (id - asm.min_id) as usize])
+        }));
+        let per = kind_vertices(GS::OUTPUT.primitive());
+        for invocation in 0..GS::INVOCATIONS.max(1) {
+            s.emitted.clear();
+            s.strips.clear();
+            let input = GeometryInput::new(
+                &s.input,
+                self.ctx.topology,
+                k as u32,
+                invocation,
+                self.ctx.first_instance.wrapping_add(inst as u32),
+            );
+            let mut out = GeometryEmitter::new(&mut s.emitted, &mut s.strips, GS::MAX_VERTICES);
+            self.gs.shade(&input, &mut out);
+            out.end_primitive();
+            s.counters.invocations += 1;
+            s.counters.dropped += out.dropped();
+            s.list.clear();
+            strips_to_list(GS::OUTPUT, &s.strips, &mut s.list);
+            s.clipped.clear();
+            let planes = self.ctx.planes;
+            s.clipped.extend(s.emitted.iter().map(|o| {
+                let mut c = ClipVertex {
+                    pos: o.position,
+                    var: o.varyings,
+                    dist: std::array::from_fn(|i| o.clip_distances[i]),
+                    outcode: 0,
+                };
+                c.outcode = planes.outcode(&c);
+                c
+            }));
+            s.counters.primitives += (s.list.len() / per) as u64;
+            for prim in s.list.chunks_exact(per) {
+                let v = |j: usize| &s.clipped[prim[j.min(per - 1)] as usize];
+                f([v(0), v(1), v(2)], k as u32);
+            }
+        }
+    }
+    fn counters(s: &Self::Scratch) -> GeometryCounters {
+        s.counters
+    }
+}
+
+impl<GS: GeometryShader> Stage<GS::In> for WithGeometry<'_, GS> {
+    type Out = GS::Out;
+    fn expansion(&self) -> usize {
+        GS::MAX_VERTICES.max(1) * GS::INVOCATIONS.max(1) as usize
+    }
+    fn source<'s, const D: usize>(
+        &'s self,
+        ctx: SourceCtx<'s, GS::In, D>,
+    ) -> impl PrimSource<D, Out = GS::Out> + 's
+    where
+        GS::In: 's,
+    {
+        GeometryPrims {
+            gs: self.0,
+            nprims: ctx.asm.len(),
+            ctx,
+        }
+    }
+}
+
+/// The fragment stage of a draw that rasterizes nothing.
+struct NoFragments<V>(std::marker::PhantomData<V>);
+
+impl<V: Varyings> FragmentShader for NoFragments<V> {
+    type Varyings = V;
+    type Output = ();
+    fn shade(&self, _: &crate::shader::Fragment<V>) -> Option<()> {
+        None
     }
 }
 

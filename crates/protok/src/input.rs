@@ -6,6 +6,8 @@
 //! (Vulkan's conventions for strips, fans and adjacency).
 use crate::error::{Error, Result};
 use crate::pipeline::Topology;
+use glam::Vec3;
+use std::collections::HashMap;
 
 /// An index buffer.
 #[derive(Clone, Copy, Debug)]
@@ -169,7 +171,7 @@ pub fn assemble<V>(draw: &Draw<V>, topology: Topology, restart: bool) -> Result<
             out.ids = std::mem::take(seg);
             return;
         }
-        emit(topology, seg, &mut out.ids);
+        emit_primitives(topology, seg, &mut out.ids);
         seg.clear();
     };
     match draw.indices {
@@ -257,8 +259,8 @@ fn is_list(t: Topology) -> bool {
     )
 }
 
-/// Appends the primitives of one restart-free segment.
-fn emit(t: Topology, s: &[u32], out: &mut Vec<u32>) {
+/// Appends the primitives of one restart-free segment (vertex ids `s`) to `out`.
+pub(crate) fn emit_primitives(t: Topology, s: &[u32], out: &mut Vec<u32>) {
     let n = s.len();
     match t {
         Topology::PointList => out.extend_from_slice(s),
@@ -330,6 +332,119 @@ pub fn main_vertices(t: Topology) -> &'static [usize] {
         Topology::TriangleList | Topology::TriangleStrip | Topology::TriangleFan => &[0, 1, 2],
         Topology::TriangleListWithAdjacency | Topology::TriangleStripWithAdjacency => &[0, 2, 4],
     }
+}
+
+/// Position key for welding: bit patterns, with -0.0 folded into +0.0.
+fn position_key(p: Vec3) -> [u32; 3] {
+    let k = |x: f32| if x == 0.0 { 0 } else { x.to_bits() };
+    [k(p.x), k(p.y), k(p.z)]
+}
+
+/// Canonical vertex per index: the first vertex with the same position.
+fn weld(positions: &[Vec3], indices: &[u32]) -> Result<Vec<u32>> {
+    let mut first: HashMap<[u32; 3], u32> = HashMap::new();
+    indices
+        .iter()
+        .enumerate()
+        .map(|(pos, &i)| {
+            let p = *positions.get(i as usize).ok_or(Error::IndexOutOfRange {
+                index: i as i64,
+                position: pos,
+                base_vertex: 0,
+                vertex_count: positions.len(),
+            })?;
+            Ok(*first.entry(position_key(p)).or_insert(i))
+        })
+        .collect()
+}
+
+/// Builds the index buffer of a triangle list with adjacency
+/// ([`Topology::TriangleListWithAdjacency`]) from an indexed triangle list.
+///
+/// Edges are shared by vertex *position* (vertices split for their normals or u,v still
+/// join), so a closed mesh is closed whatever its vertex layout. Each triangle `(v0, v1, v2)`
+/// becomes `v0, a01, v1, a12, v2, a20`, where `aij` is the vertex, opposite the edge, of the
+/// first other triangle sharing edge `vi`–`vj`. An edge without a neighbour (the boundary of
+/// an open mesh) gets the triangle's own opposite vertex: its adjacent triangle is itself
+/// seen from behind, so a boundary edge is always a silhouette edge. Indices past a multiple
+/// of 3 are ignored, as the input assembler does.
+///
+/// ```
+/// use protok::{triangle_adjacency, glam::Vec3};
+/// // Two triangles sharing the edge 1-2 of a unit square.
+/// let p = [Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::new(1.0, 1.0, 0.0)];
+/// let adj = triangle_adjacency(&p, &[0, 1, 2, 2, 1, 3]).unwrap();
+/// assert_eq!(&adj[..6], &[0, 2, 1, 3, 2, 1]); // across 1-2 lies vertex 3
+/// ```
+pub fn triangle_adjacency(positions: &[Vec3], indices: &[u32]) -> Result<Vec<u32>> {
+    let n = indices.len() / 3 * 3;
+    let indices = &indices[..n];
+    let canon = weld(positions, indices)?;
+    // Undirected welded edge -> the (triangle, edge) pairs that have it, in order.
+    let mut edges: HashMap<(u32, u32), Vec<(u32, u8)>> = HashMap::with_capacity(n);
+    for t in 0..n / 3 {
+        for e in 0..3 {
+            let (a, b) = (canon[3 * t + e], canon[3 * t + (e + 1) % 3]);
+            edges
+                .entry((a.min(b), a.max(b)))
+                .or_default()
+                .push((t as u32, e as u8));
+        }
+    }
+    let mut out = Vec::with_capacity(2 * n);
+    for t in 0..n / 3 {
+        for e in 0..3 {
+            let (a, b) = (canon[3 * t + e], canon[3 * t + (e + 1) % 3]);
+            let own_opposite = indices[3 * t + (e + 2) % 3];
+            let adj = edges[&(a.min(b), a.max(b))]
+                .iter()
+                .find(|&&(u, _)| u as usize != t)
+                .map(|&(u, f)| indices[3 * u as usize + (f as usize + 2) % 3])
+                .unwrap_or(own_opposite);
+            out.extend_from_slice(&[indices[3 * t + e], adj]);
+        }
+    }
+    Ok(out)
+}
+
+/// Builds the index buffer of a line list with adjacency ([`Topology::LineListWithAdjacency`])
+/// from an indexed line list: each segment `(a, b)` becomes `p, a, b, q`, where `p` is the far
+/// end of the first other segment that touches `a` (by position) and `q` that of the first
+/// that touches `b`; an end without a neighbour repeats itself. Indices past a multiple of 2
+/// are ignored.
+///
+/// ```
+/// use protok::{line_adjacency, glam::Vec3};
+/// let p = [Vec3::ZERO, Vec3::X, Vec3::new(2.0, 0.0, 0.0)];
+/// assert_eq!(line_adjacency(&p, &[0, 1, 1, 2]).unwrap(), vec![0, 0, 1, 2, 0, 1, 2, 2]);
+/// ```
+pub fn line_adjacency(positions: &[Vec3], indices: &[u32]) -> Result<Vec<u32>> {
+    let n = indices.len() / 2 * 2;
+    let indices = &indices[..n];
+    let canon = weld(positions, indices)?;
+    let mut ends: HashMap<u32, Vec<u32>> = HashMap::new();
+    for (k, &c) in canon.iter().enumerate() {
+        ends.entry(c).or_default().push(k as u32);
+    }
+    // The far end of the first other segment touching end `k`.
+    let far = |k: usize| {
+        ends[&canon[k]]
+            .iter()
+            .map(|&j| j as usize)
+            .find(|&j| j / 2 != k / 2)
+            .map(|j| indices[j ^ 1])
+            .unwrap_or(indices[k])
+    };
+    let mut out = Vec::with_capacity(2 * n);
+    for s in 0..n / 2 {
+        out.extend_from_slice(&[
+            far(2 * s),
+            indices[2 * s],
+            indices[2 * s + 1],
+            far(2 * s + 1),
+        ]);
+    }
+    Ok(out)
 }
 
 #[cfg(test)]

@@ -70,6 +70,7 @@
 pub mod clip;
 pub mod device;
 pub mod error;
+pub mod geometry;
 pub mod input;
 pub mod merge;
 pub mod pipeline;
@@ -77,6 +78,7 @@ pub mod raster;
 pub mod resources;
 pub mod setup;
 pub mod shader;
+pub mod stream;
 pub mod varyings;
 mod vertex;
 
@@ -85,7 +87,8 @@ pub use protok_derive::Varyings;
 
 pub use device::{Device, DrawStats, RenderTargets};
 pub use error::{Error, Result};
-pub use input::{Draw, Indices};
+pub use geometry::{GeometryEmitter, GeometryInput, GeometryOutput, GeometryShader};
+pub use input::{line_adjacency, triangle_adjacency, Draw, Indices};
 pub use merge::blend;
 pub use pipeline::*;
 pub use raster::RasterStats;
@@ -100,4 +103,5 @@ pub use shader::{
     DepthOnly, Fragment, FragmentOutput, FragmentShader, Quad, VertexIds, VertexOutput,
     VertexShader, WithDepth,
 };
+pub use stream::{StreamBuffer, StreamOutput, StreamStats, MAX_STREAM_RECORDS};
 pub use varyings::{Interpolation, Lanes, Varyings, Weights};

@@ -661,7 +661,7 @@ fn step(q: &Particle) -> Particle {
     let mut p = q.p + v * dt;
     if p.y < 0.0 {
         p.y = -p.y;
-        v.y = -0.8 * v.y;
+        v.y *= -0.8;
     }
     Particle { p, v }
 }

@@ -35,6 +35,7 @@
 pub mod effect;
 pub mod error;
 pub mod format;
+pub mod geometry;
 pub mod lighting;
 pub mod mirror;
 pub mod param;

@@ -257,10 +257,11 @@ pub fn torus(major: f32, minor: f32, major_segments: u32, minor_segments: u32) -
     let mut m = Mesh::new();
     for j in 0..=nv {
         let v = j as f32 / nv as f32;
-        let (s, c) = (v * TAU).sin_cos();
+        // Seam vertices repeat the first ones bit for bit (welding by position finds them).
+        let (s, c) = ((j % nv) as f32 / nv as f32 * TAU).sin_cos();
         for i in 0..=nu {
             let u = i as f32 / nu as f32;
-            let dir = around(u);
+            let dir = around((i % nu) as f32 / nu as f32);
             let n = dir * c - Vec3::Y * s;
             m.positions.push(dir * major + n * minor);
             m.normals.push(n);

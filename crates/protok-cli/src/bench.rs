@@ -32,6 +32,7 @@ pub const WORKLOADS: &[&str] = &[
     "tex_bilinear",
     "tex_trilinear",
     "shadow_point",
+    "gs_particles",
 ];
 
 /// The workloads that llvmpipe's anchor (`bench.py`) also runs.
@@ -46,7 +47,8 @@ pub struct BenchResult {
     pub triangles: u64,
     /// Per-frame times in ms.
     pub frame_ms: Vec<f64>,
-    /// Per-pass times of the frames (shadow, shadow_point: [shadow map, camera pass]).
+    /// Per-pass times of the frames (shadow, shadow_point: [shadow map, camera pass];
+    /// gs_particles: [stream-output update, geometry-stage draw]).
     pub pass_ms: Vec<Vec<f64>>,
     /// Worker threads.
     pub threads: usize,
@@ -629,6 +631,40 @@ pub fn run(name: &str, device: &Device, opts: &BenchOptions) -> Result<BenchResu
                 .sum();
             (t, passes, tris * 7, None)
         }
+        "gs_particles" => {
+            // 1,000,000 particles: per frame one stream-output update pass (no rasterizer),
+            // then one draw that expands every live particle into a quad in the geometry
+            // stage (additive, depth-tested). Warmed up for 3 s so the fountain is full.
+            use protok_fx::geometry::particles::{Fountain, ParticleSystem};
+            let mut ps =
+                ParticleSystem::new(1_000_000, Fountain::default()).map_err(|e| e.to_string())?;
+            for _ in 0..180 {
+                ps.update(device).map_err(|e| e.to_string())?;
+            }
+            let eye = Vec3::new(0.0, 2.2, 6.5);
+            let target = Vec3::new(0.0, 1.2, 0.0);
+            let view = Mat4::look_at_rh(eye, target, Vec3::Y);
+            let projection = Mat4::perspective_rh(0.8, WIDTH as f32 / HEIGHT as f32, 0.05, 100.0);
+            let mut quads = 0;
+            let (t, passes) = time_frames(opts, || {
+                let t0 = Instant::now();
+                if let Err(e) = ps.update(device) {
+                    failure.get_or_insert(format!("{name}: {e}"));
+                }
+                let update = ms_since(t0);
+                let t1 = Instant::now();
+                clear(&mut color, &mut depth);
+                let targets = &mut RenderTargets::new().color(&mut color).depth(&mut depth);
+                match ps.draw(device, targets, view, projection, 0.012) {
+                    Ok(s) => quads = s.geometry_primitives,
+                    Err(e) => {
+                        failure.get_or_insert(format!("{name}: {e}"));
+                    }
+                }
+                vec![update, ms_since(t1)]
+            });
+            (t, passes, quads, None)
+        }
         other => {
             return Err(format!(
                 "unknown workload '{other}'; the workloads are {}",
@@ -643,7 +679,7 @@ pub fn run(name: &str, device: &Device, opts: &BenchOptions) -> Result<BenchResu
         name: name.to_string(),
         triangles,
         frame_ms,
-        pass_ms: if name == "shadow" || name == "shadow_point" {
+        pass_ms: if matches!(name, "shadow" | "shadow_point" | "gs_particles") {
             pass_ms
         } else {
             Vec::new()

@@ -129,7 +129,9 @@ pub fn gallery(
     let device = Device::new(threads).map_err(|e| e.to_string())?;
     let scenes = protok_scene::builtin::SCENES;
     let bar = progress.then(|| {
-        let b = indicatif::ProgressBar::new((scenes.len() + GALLERY_EFFECTS.len()) as u64 + 1);
+        let b = indicatif::ProgressBar::new(
+            (scenes.len() + GALLERY_EFFECTS.len() + protok_fx::geometry::DEMOS.len()) as u64 + 1,
+        );
         b.set_style(
             indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {msg}")
                 .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
@@ -217,6 +219,41 @@ pub fn gallery(
                 ));
             }
         }
+        if let Some(b) = &bar {
+            b.inc(1);
+        }
+    }
+    for (demo, what) in protok_fx::geometry::DEMOS {
+        if let Some(b) = &bar {
+            b.set_message(format!("geometry stage: {demo}"));
+        }
+        let t = Instant::now();
+        let frame = protok_fx::geometry::render_demo(demo, &device, size.0, size.1)
+            .map_err(|e| format!("geometry demonstration {demo}: {e}"))?;
+        let ms = t.elapsed().as_secs_f64() * 1000.0;
+        let file = format!("gs_{demo}.png");
+        save(&frame.image, &dir.join(&file))?;
+        let passes: Vec<String> = frame
+            .passes
+            .iter()
+            .map(|(name, s)| {
+                let mut p = format!("{name}: {} primitives in", s.primitives_in);
+                if s.geometry_invocations > 0 {
+                    p += &format!(", {} emitted by the geometry stage", s.geometry_primitives);
+                }
+                if s.stream.primitives_needed > 0 {
+                    p += &format!(", {} captured", s.stream.primitives_written);
+                }
+                p
+            })
+            .collect();
+        cards.push(card(
+            &file,
+            &format!("geometry stage: {demo}"),
+            what,
+            &passes.join("; "),
+            ms,
+        ));
         if let Some(b) = &bar {
             b.inc(1);
         }

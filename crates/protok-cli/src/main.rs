@@ -114,7 +114,7 @@ enum Command {
         threads: usize,
     },
     /// Run the benchmark workloads (fill, tris, phong_tex, shadow, blend, tex_bilinear,
-    /// tex_trilinear, shadow_point) and report times.
+    /// tex_trilinear, shadow_point, gs_particles) and report times.
     Bench {
         /// Run only this workload (repeatable).
         #[arg(long = "workload", value_name = "NAME")]

@@ -505,7 +505,7 @@ impl Device {
                 .map(|&s| {
                     let e = (s + chunk).min(range.end);
                     let mut prims: Vec<RasterPrim<S::Out>> = Vec::new();
-                    let mut captured: Vec<ClipVertex<S::Out, D>> = Vec::new();
+                    let mut captured: Vec<VertexOutput<S::Out>> = Vec::new();
                     let mut poly: Vec<ClipVertex<S::Out, D>> = Vec::new();
                     let mut win: Vec<WindowVertex<S::Out>> = Vec::new();
                     let mut scratch = S::Scratch::default();
@@ -513,7 +513,7 @@ impl Device {
                     for p in s..e {
                         src.each(p, &mut scratch, |v, prim_id| {
                             if capture {
-                                captured.extend(v[..per].iter().map(|c| **c));
+                                captured.extend(v[..per].iter().map(|c| to_output(c)));
                             }
                             let Some((_, setup)) = setup else { return };
                             match kind {
@@ -565,12 +565,7 @@ impl Device {
             let per = kind_vertices(kind);
             let mut st = StreamStats::default();
             for o in &outs {
-                so.write_primitives(
-                    o.captured.iter().map(to_output),
-                    per,
-                    &mut run.stream_stopped,
-                    &mut st,
-                );
+                so.write_primitives(&o.captured, per, &mut run.stream_stopped, &mut st);
             }
             run.stats.stream.add(&st);
         }
@@ -660,7 +655,7 @@ struct FrontOut<V, const D: usize> {
     /// Set-up primitives and bins (when the draw rasterizes).
     chunk: Option<Chunk<V>>,
     /// Vertices for stream output, whole primitives in order (when the draw captures).
-    captured: Vec<ClipVertex<V, D>>,
+    captured: Vec<VertexOutput<V>>,
     counters: GeometryCounters,
 }
 

@@ -149,7 +149,9 @@ impl<T: Copy> StreamBuffer<T> {
 /// One bound buffer and its selection of outputs.
 trait Sink<V>: Send {
     fn room(&self) -> usize;
-    fn write(&mut self, v: &VertexOutput<V>);
+    /// Appends the selection of every vertex of `verts` (one dynamic call per batch; the
+    /// loop inside is monomorphised for the buffer's selection).
+    fn write(&mut self, verts: &[VertexOutput<V>]);
 }
 
 struct Bound<'a, T, F> {
@@ -161,9 +163,8 @@ impl<V, T: Copy + Send, F: Fn(&VertexOutput<V>) -> T + Send> Sink<V> for Bound<'
     fn room(&self) -> usize {
         self.buffer.room()
     }
-    #[inline]
-    fn write(&mut self, v: &VertexOutput<V>) {
-        self.buffer.data.push((self.select)(v));
+    fn write(&mut self, verts: &[VertexOutput<V>]) {
+        self.buffer.data.extend(verts.iter().map(&self.select));
     }
 }
 
@@ -203,7 +204,7 @@ impl<'a, V: 'a> StreamOutput<'a, V> {
     /// across the batches of one draw.
     pub(crate) fn write_primitives(
         &mut self,
-        verts: impl ExactSizeIterator<Item = VertexOutput<V>>,
+        verts: &[VertexOutput<V>],
         per_prim: usize,
         stopped: &mut bool,
         stats: &mut StreamStats,
@@ -224,10 +225,8 @@ impl<'a, V: 'a> StreamOutput<'a, V> {
             *stopped = true;
         }
         stats.primitives_written += fit as u64;
-        for v in verts.take(fit * per_prim) {
-            for s in self.sinks.iter_mut() {
-                s.write(&v);
-            }
+        for s in self.sinks.iter_mut() {
+            s.write(&verts[..fit * per_prim]);
         }
     }
 }

@@ -57,6 +57,8 @@ impl Capabilities {
     /// What this build of protok offers.
     pub fn protok() -> Capabilities {
         Capabilities(vec![
+            Capability::Geometry,
+            Capability::StreamOutput,
             Capability::MultipleRenderTargets,
             Capability::FloatTargets,
             Capability::CubeMaps,
@@ -172,6 +174,8 @@ pub struct Pass {
     pub name: String,
     /// The vertex program (registry name).
     pub vertex: String,
+    /// The geometry program (registry name), if the pass has a geometry stage.
+    pub geometry: Option<String>,
     /// The fragment program (registry name); `None` = depth only.
     pub fragment: Option<String>,
     /// What is drawn.

@@ -26,6 +26,7 @@
 //! [[technique.pass]]
 //! name = "shade"
 //! vertex = "standard"               # registry names
+//! geometry = "fins"                 # optional geometry program (adds `geometry` to requires)
 //! fragment = "gooch"
 //! draw = "scene"                    # scene opaque blended fullscreen mirrors billboards
 //! view = "camera"                   # camera, or mirror: the scene mirrored about its mirror
@@ -136,6 +137,7 @@ struct TechniqueDoc {
 struct PassDoc {
     name: String,
     vertex: Option<Spanned<String>>,
+    geometry: Option<Spanned<String>>,
     fragment: Option<Spanned<String>>,
     draw: Option<Spanned<String>>,
     for_each: Option<Spanned<String>>,
@@ -330,6 +332,11 @@ pub fn parse_effect(
         let mut passes = Vec::new();
         for p in &t.pass {
             passes.push(read_pass(&src, p, &targets, &params, registry)?);
+        }
+        // A pass with a geometry program needs the geometry stage, declared or not.
+        if passes.iter().any(|p| p.geometry.is_some()) && !requires.contains(&Capability::Geometry)
+        {
+            requires.push(Capability::Geometry);
         }
         techniques.push(Technique {
             name,
@@ -770,6 +777,22 @@ fn read_pass(
         }
         None => "standard".to_string(),
     };
+    let geometry = match &p.geometry {
+        Some(g) => {
+            if registry.geometry_program(g.get_ref()).is_none() {
+                return Err(src.err(
+                    g.span(),
+                    format!(
+                        "unknown geometry program `{}`; the registered ones are: {}",
+                        g.get_ref(),
+                        registry.geometry_names().join(", ")
+                    ),
+                ));
+            }
+            Some(g.get_ref().clone())
+        }
+        None => None,
+    };
     let fragment = match &p.fragment {
         Some(f) => {
             if registry.fragment_program(f.get_ref()).is_none() {
@@ -889,12 +912,16 @@ fn read_pass(
         inputs.push(r);
     }
     // The programs' declared needs.
-    for (stage, prog) in [("vertex", Some(&vertex)), ("fragment", fragment.as_ref())] {
+    for (stage, prog) in [
+        ("vertex", Some(&vertex)),
+        ("geometry", geometry.as_ref()),
+        ("fragment", fragment.as_ref()),
+    ] {
         let Some(prog) = prog else { continue };
-        let info = if stage == "vertex" {
-            registry.vertex_program(prog).map(|v| &v.info)
-        } else {
-            registry.fragment_program(prog).map(|f| &f.info)
+        let info = match stage {
+            "vertex" => registry.vertex_program(prog).map(|v| &v.info),
+            "geometry" => registry.geometry_program(prog).map(|g| &g.info),
+            _ => registry.fragment_program(prog).map(|f| &f.info),
         };
         let Some(info) = info else { continue };
         for (name, ty) in &info.params {
@@ -1072,6 +1099,7 @@ fn read_pass(
     Ok(Pass {
         name: p.name.clone(),
         vertex,
+        geometry,
         fragment,
         draw,
         repeat,

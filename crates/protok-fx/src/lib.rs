@@ -52,8 +52,8 @@ pub use error::{Error, Result};
 pub use format::{parse_effect, FileIncludes, IncludeSource};
 pub use param::{ParamDecl, ParamType, ParamValue, Params, Ui};
 pub use registry::{
-    FragmentProgram, Input, PassDraw, ProgramInfo, Registry, VertexContext, VertexProgram,
-    VertexStage,
+    FragmentProgram, GeometryLayout, GeometryProgram, GeometryStage, Input, PassDraw, ProgramInfo,
+    Registry, VertexContext, VertexProgram, VertexStage,
 };
 pub use run::{named_texture, EffectRunner, Frame, PassReport, TargetView};
 
@@ -100,6 +100,11 @@ pub const BUILTIN_EFFECTS: &[(&str, &str, &str)] = &[
         "billboards",
         "billboards.fx.toml",
         include_str!("../effects/billboards.fx.toml"),
+    ),
+    (
+        "geometry",
+        "geometry.fx.toml",
+        include_str!("../effects/geometry.fx.toml"),
     ),
 ];
 

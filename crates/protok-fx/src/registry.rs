@@ -1,17 +1,21 @@
-//! The program registry: Rust vertex and fragment programs by name, so effect files can
-//! name them. Users register their own next to the built-in ones.
+//! The program registry: Rust vertex, geometry and fragment programs by name, so effect files
+//! can name them. Users register their own next to the built-in ones.
 //!
 //! A vertex program is a factory that makes a [`VertexStage`] per draw (from the instance's
 //! matrices and the effect's parameters). A fragment program is a function that builds its
 //! concrete `FragmentShader` from the draw's context and hands it to [`PassDraw::draw`]: the
 //! fragment shader stays monomorphised (inlined into the rasterizer), the vertex stage is
-//! called through one virtual call per vertex.
+//! called through one virtual call per vertex. A geometry program is a factory of a
+//! [`GeometryStage`] (one virtual call per primitive) with its output layout
+//! ([`GeometryLayout`]); a pass that names one draws its meshes through the geometry stage,
+//! as triangle lists with adjacency when the program asks for it.
 use crate::param::{ParamType, Params};
 use crate::{Error, Result};
 use glam::{Mat3, Mat4, Vec3, Vec4};
 use protok::{
-    ColorTarget, DepthStencilTarget, Device, Draw, DrawStats, FragmentShader, Indices, Pipeline,
-    RenderTargets, Texture, VertexIds, VertexOutput, VertexShader,
+    ColorTarget, DepthStencilTarget, Device, Draw, DrawStats, FragmentShader, GeometryEmitter,
+    GeometryInput, GeometryOutput, GeometryShader, Indices, Pipeline, RenderTargets, Texture,
+    Topology, VertexIds, VertexOutput, VertexShader,
 };
 use protok_scene::render::{StdVaryings, StdVertex};
 use protok_scene::scene::Material;
@@ -96,7 +100,42 @@ pub struct VertexContext<'a> {
     pub billboards: Option<&'a protok_scene::scene::BillboardSet>,
 }
 
+/// A geometry program made for one draw: standard varyings in and out.
+pub trait GeometryStage: Sync {
+    /// Processes one primitive (see [`protok::GeometryShader::shade`]).
+    fn shade(&self, prim: &GeometryInput<StdVaryings>, out: &mut GeometryEmitter<StdVaryings>);
+}
+
+/// The output layout of a registered geometry program.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct GeometryLayout {
+    /// What it emits.
+    pub output: GeometryOutput,
+    /// The most vertices one invocation emits.
+    pub max_vertices: usize,
+    /// Whether it reads adjacent vertices: meshes are then drawn as triangle lists with
+    /// adjacency (built once per mesh by [`protok::triangle_adjacency`]).
+    pub adjacency: bool,
+}
+
 type MakeVertex = dyn Fn(&VertexContext) -> Box<dyn VertexStage> + Send + Sync;
+type MakeGeometry = dyn Fn(&VertexContext) -> Box<dyn GeometryStage> + Send + Sync;
+
+/// A registered geometry program.
+pub struct GeometryProgram {
+    /// What it declares.
+    pub info: ProgramInfo,
+    /// Its output layout.
+    pub layout: GeometryLayout,
+    make: Arc<MakeGeometry>,
+}
+
+impl GeometryProgram {
+    /// Makes the program's stage for one draw.
+    pub fn make(&self, c: &VertexContext) -> Box<dyn GeometryStage> {
+        (self.make)(c)
+    }
+}
 type RunFragment = dyn Fn(&mut PassDraw) -> Result<DrawStats> + Send + Sync;
 
 /// A registered vertex program.
@@ -146,6 +185,7 @@ impl VertexProgram {
 #[derive(Default)]
 pub struct Registry {
     vertex: BTreeMap<String, VertexProgram>,
+    geometry: BTreeMap<String, GeometryProgram>,
     fragment: BTreeMap<String, FragmentProgram>,
 }
 
@@ -190,6 +230,31 @@ impl Registry {
             },
         );
     }
+    /// Registers (or replaces) a geometry program.
+    pub fn register_geometry<S: GeometryStage + 'static>(
+        &mut self,
+        name: &str,
+        info: ProgramInfo,
+        layout: GeometryLayout,
+        make: impl Fn(&VertexContext) -> S + Send + Sync + 'static,
+    ) {
+        self.geometry.insert(
+            name.to_string(),
+            GeometryProgram {
+                info,
+                layout,
+                make: Arc::new(move |c| Box::new(make(c))),
+            },
+        );
+    }
+    /// A geometry program.
+    pub fn geometry_program(&self, name: &str) -> Option<&GeometryProgram> {
+        self.geometry.get(name)
+    }
+    /// Names of the geometry programs, sorted.
+    pub fn geometry_names(&self) -> Vec<String> {
+        self.geometry.keys().cloned().collect()
+    }
     /// A vertex program.
     pub fn vertex_program(&self, name: &str) -> Option<&VertexProgram> {
         self.vertex.get(name)
@@ -229,6 +294,27 @@ impl VertexShader for DynVs<'_> {
     }
 }
 
+/// The calling convention of `GeometryShader` around a [`GeometryStage`] and its layout.
+struct DynGs<'a>(&'a dyn GeometryStage, GeometryLayout);
+
+impl GeometryShader for DynGs<'_> {
+    type In = StdVaryings;
+    type Out = StdVaryings;
+    // The layout is read at run time through the methods below.
+    const OUTPUT: GeometryOutput = GeometryOutput::TriangleStrip;
+    const MAX_VERTICES: usize = 0;
+    #[inline]
+    fn shade(&self, prim: &GeometryInput<StdVaryings>, out: &mut GeometryEmitter<StdVaryings>) {
+        self.0.shade(prim, out)
+    }
+    fn output(&self) -> GeometryOutput {
+        self.1.output
+    }
+    fn max_vertices(&self) -> usize {
+        self.1.max_vertices
+    }
+}
+
 /// One draw of a pass as a fragment program sees it: the effect's parameters and textures,
 /// the material, lights and camera, the input targets, and [`PassDraw::draw`].
 pub struct PassDraw<'a, 'b> {
@@ -263,6 +349,9 @@ pub struct PassDraw<'a, 'b> {
     pub(crate) targets: &'a mut RenderTargets<'b>,
     pub(crate) pipeline: &'a Pipeline,
     pub(crate) vs: &'a dyn VertexStage,
+    /// The pass's geometry program and its layout; `indices` are then a triangle list with
+    /// adjacency when the layout asks for it.
+    pub(crate) gs: Option<(&'a dyn GeometryStage, GeometryLayout)>,
     pub(crate) vertices: &'a [StdVertex],
     pub(crate) indices: &'a [u32],
     pub(crate) instances: u32,
@@ -277,9 +366,26 @@ impl<'a> PassDraw<'a, '_> {
         let draw = Draw::new(self.vertices)
             .indexed(Indices::U32(self.indices))
             .instances(self.instances);
-        Ok(self
-            .device
-            .draw(self.targets, self.pipeline, &DynVs(self.vs), fs, &draw)?)
+        let vs = DynVs(self.vs);
+        Ok(match self.gs {
+            None => self
+                .device
+                .draw(self.targets, self.pipeline, &vs, fs, &draw)?,
+            Some((gs, layout)) => {
+                let mut pipeline = *self.pipeline;
+                if layout.adjacency && pipeline.topology == Topology::TriangleList {
+                    pipeline.topology = Topology::TriangleListWithAdjacency;
+                }
+                self.device.draw_geometry(
+                    self.targets,
+                    &pipeline,
+                    &vs,
+                    &DynGs(gs, layout),
+                    fs,
+                    &draw,
+                )?
+            }
+        })
     }
 
     /// The colour target in input slot `i`.

@@ -10,7 +10,7 @@ use crate::param::{ParamType, ParamValue, Params};
 use crate::programs::billboard::{quad_vertices, QUAD_INDICES};
 use crate::programs::fullscreen_triangle;
 use crate::programs::shadow::{shadow_caster, shadow_views, ShadowView};
-use crate::registry::{Input, PassDraw, Registry, VertexContext};
+use crate::registry::{GeometryStage, Input, PassDraw, Registry, VertexContext};
 use crate::variants::VariantCache;
 use crate::{Error, Result};
 use glam::{Vec3, Vec4};
@@ -87,6 +87,9 @@ pub struct EffectRunner {
     /// Standard vertices per mesh, keyed by the mesh's address; the entry holds the mesh so
     /// the address cannot be reused by another mesh while cached.
     vertices: HashMap<usize, (Arc<Mesh>, Vec<StdVertex>)>,
+    /// Adjacency index buffers per mesh (keyed like `vertices`, whose `Arc` keeps the mesh
+    /// alive so the key stays unique).
+    adjacency: HashMap<usize, Vec<u32>>,
     /// Übershader variant selection and its counters.
     pub variants: VariantCache,
     /// Animation time (seconds) handed to vertex programs.
@@ -111,6 +114,7 @@ impl EffectRunner {
             texture_sources: HashMap::new(),
             slots: Vec::new(),
             vertices: HashMap::new(),
+            adjacency: HashMap::new(),
             variants: VariantCache::default(),
             time: 0.0,
         })
@@ -277,6 +281,25 @@ impl EffectRunner {
                 .entry(key)
                 .or_insert_with(|| (inst.mesh.clone(), std_vertices(&inst.mesh)));
         }
+        // Triangle lists with adjacency, for the geometry programs that read neighbours.
+        let wants_adjacency = self.effect.techniques[self.technique]
+            .passes
+            .iter()
+            .any(|p| {
+                p.geometry
+                    .as_ref()
+                    .and_then(|g| registry.geometry_program(g))
+                    .is_some_and(|g| g.layout.adjacency)
+            });
+        if wants_adjacency {
+            for inst in &order {
+                let key = Arc::as_ptr(&inst.mesh) as usize;
+                if !self.adjacency.contains_key(&key) {
+                    let adj = protok::triangle_adjacency(&inst.mesh.positions, &inst.mesh.indices)?;
+                    self.adjacency.insert(key, adj);
+                }
+            }
+        }
 
         let technique = self.effect.techniques[self.technique].clone();
         let mut reports = Vec::new();
@@ -285,11 +308,18 @@ impl EffectRunner {
             let start = Instant::now();
             let mut report = PassReport {
                 name: pass.name.clone(),
-                programs: format!(
-                    "{}/{}",
-                    pass.vertex,
-                    pass.fragment.as_deref().unwrap_or("depth-only")
-                ),
+                programs: match &pass.geometry {
+                    Some(g) => format!(
+                        "{}/{g}/{}",
+                        pass.vertex,
+                        pass.fragment.as_deref().unwrap_or("depth-only")
+                    ),
+                    None => format!(
+                        "{}/{}",
+                        pass.vertex,
+                        pass.fragment.as_deref().unwrap_or("depth-only")
+                    ),
+                },
                 writes: pass
                     .color
                     .iter()
@@ -352,6 +382,16 @@ impl EffectRunner {
                             program: pass.vertex.clone(),
                             why: "not registered".into(),
                         })?;
+                let gprog = match &pass.geometry {
+                    Some(g) => {
+                        Some(registry.geometry_program(g).ok_or_else(|| Error::Program {
+                            pass: pass.name.clone(),
+                            program: g.clone(),
+                            why: "not registered".into(),
+                        })?)
+                    }
+                    None => None,
+                };
                 let fprog = match &pass.fragment {
                     Some(f) => {
                         Some(registry.fragment_program(f).ok_or_else(|| Error::Program {
@@ -474,7 +514,7 @@ impl EffectRunner {
                             };
                             pipeline.raster.clip_distances = pipeline.raster.clip_distances.max(1);
                         }
-                        let vs = vprog.make(&VertexContext {
+                        let context = VertexContext {
                             world,
                             normal_matrix,
                             view,
@@ -490,14 +530,19 @@ impl EffectRunner {
                                 DrawItem::Billboards(b) => Some(b),
                                 _ => None,
                             },
-                        });
+                        };
+                        let vs = vprog.make(&context);
+                        let gs = gprog.map(|g| (g.make(&context), g.layout));
                         let (vertices, indices, instances): (&[StdVertex], &[u32], u32) = match item
                         {
-                            DrawItem::Mesh(i) => (
-                                self.vertices[&(Arc::as_ptr(&i.mesh) as usize)].1.as_slice(),
-                                &i.mesh.indices,
-                                1,
-                            ),
+                            DrawItem::Mesh(i) => {
+                                let key = Arc::as_ptr(&i.mesh) as usize;
+                                let indices = match &gs {
+                                    Some((_, l)) if l.adjacency => self.adjacency[&key].as_slice(),
+                                    _ => &i.mesh.indices,
+                                };
+                                (self.vertices[&key].1.as_slice(), indices, 1)
+                            }
                             DrawItem::Billboards(b) => (
                                 &quad,
                                 &QUAD_INDICES,
@@ -537,6 +582,7 @@ impl EffectRunner {
                             targets: &mut targets,
                             pipeline: &pipeline,
                             vs,
+                            gs: gs.as_ref().map(|(g, l)| (&**g as &dyn GeometryStage, *l)),
                             vertices,
                             indices,
                             instances,

@@ -395,7 +395,9 @@ fn technique_fallback_follows_capabilities() {
          [[technique]]\nname = \"fallback\"\n[[technique.pass]]\nname = \"p\"\nfragment = \"vertex_color\"\n"
     );
     let e = parse(&text).unwrap();
-    let here = Capabilities::protok();
+    // A pipeline without a geometry stage (protok has one).
+    let here = Capabilities(vec![Capability::MultipleRenderTargets]);
+    assert!(Capabilities::protok().has(Capability::Geometry));
     assert_eq!(e.technique(None, &here).unwrap().name, "fallback");
     let s = e.technique(Some("fancy"), &here).unwrap_err().to_string();
     assert_eq!(

@@ -804,7 +804,7 @@ impl<GS: GeometryShader, const D: usize> PrimSource<D> for GeometryPrims<'_, GS,
     type Out = GS::Out;
     type Scratch = GeometryScratch<GS::In, GS::Out, D>;
     fn kind(&self) -> PrimitiveKind {
-        GS::OUTPUT.primitive()
+        self.gs.output().primitive()
     }
     fn each<F>(&self, p: usize, s: &mut Self::Scratch, mut f: F)
     where
@@ -816,8 +816,9 @@ impl<GS: GeometryShader, const D: usize> PrimSource<D> for GeometryPrims<'_, GS,
         s.input.extend(ids.iter().map(|&id| {
             to_output(&self.ctx.shaded[inst * self.ctx.span + (id - asm.min_id) as usize])
         }));
-        let per = kind_vertices(GS::OUTPUT.primitive());
-        for invocation in 0..GS::INVOCATIONS.max(1) {
+        let output = self.gs.output();
+        let per = kind_vertices(output.primitive());
+        for invocation in 0..self.gs.invocations().max(1) {
             s.emitted.clear();
             s.strips.clear();
             let input = GeometryInput::new(
@@ -827,13 +828,14 @@ impl<GS: GeometryShader, const D: usize> PrimSource<D> for GeometryPrims<'_, GS,
                 invocation,
                 self.ctx.first_instance.wrapping_add(inst as u32),
             );
-            let mut out = GeometryEmitter::new(&mut s.emitted, &mut s.strips, GS::MAX_VERTICES);
+            let mut out =
+                GeometryEmitter::new(&mut s.emitted, &mut s.strips, self.gs.max_vertices());
             self.gs.shade(&input, &mut out);
             out.end_primitive();
             s.counters.invocations += 1;
             s.counters.dropped += out.dropped();
             s.list.clear();
-            strips_to_list(GS::OUTPUT, &s.strips, &mut s.list);
+            strips_to_list(output, &s.strips, &mut s.list);
             s.clipped.clear();
             let planes = self.ctx.planes;
             s.clipped.extend(s.emitted.iter().map(|o| {
@@ -861,7 +863,7 @@ impl<GS: GeometryShader, const D: usize> PrimSource<D> for GeometryPrims<'_, GS,
 impl<GS: GeometryShader> Stage<GS::In> for WithGeometry<'_, GS> {
     type Out = GS::Out;
     fn expansion(&self) -> usize {
-        GS::MAX_VERTICES.max(1) * GS::INVOCATIONS.max(1) as usize
+        self.0.max_vertices().max(1) * self.0.invocations().max(1) as usize
     }
     fn source<'s, const D: usize>(
         &'s self,

@@ -85,6 +85,22 @@ pub trait GeometryShader: Sync {
     const INVOCATIONS: u32 = 1;
     /// Processes one primitive.
     fn shade(&self, prim: &GeometryInput<Self::In>, out: &mut GeometryEmitter<Self::Out>);
+
+    /// The output primitive type the pipeline uses: [`OUTPUT`](Self::OUTPUT) unless a
+    /// program whose layout is chosen at run time (an effect file's) overrides it.
+    fn output(&self) -> GeometryOutput {
+        Self::OUTPUT
+    }
+    /// The maximum the pipeline enforces: [`MAX_VERTICES`](Self::MAX_VERTICES) unless
+    /// overridden.
+    fn max_vertices(&self) -> usize {
+        Self::MAX_VERTICES
+    }
+    /// The invocations the pipeline runs: [`INVOCATIONS`](Self::INVOCATIONS) unless
+    /// overridden.
+    fn invocations(&self) -> u32 {
+        Self::INVOCATIONS
+    }
 }
 
 /// One input primitive of the geometry stage.

@@ -5,6 +5,7 @@
 //! Every program reads standard vertices ([`StdVertex`]) and writes or reads standard
 //! varyings ([`StdVaryings`]), so any vertex program combines with any fragment program.
 pub mod billboard;
+pub mod geometry;
 pub mod shadow;
 
 use crate::lighting::{blinn_phong, blinn_phong_terms, gooch, phong_terms, Light, Surface};
@@ -430,6 +431,7 @@ pub fn fullscreen_triangle() -> [StdVertex; 3] {
 
 /// Registers the built-in programs.
 pub fn register(r: &mut Registry) {
+    geometry::register(r);
     r.register_vertex(
         "standard",
         ProgramInfo::new("world transform, normal matrix, projection"),

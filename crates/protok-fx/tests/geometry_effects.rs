@@ -1,0 +1,140 @@
+//! Geometry programs in effect files: a pass names one between its vertex and fragment
+//! programs; the technique then needs the geometry stage; meshes are drawn with adjacency
+//! when the program reads neighbours.
+mod common;
+
+use common::render_effect;
+use protok::Device;
+use protok_fx::*;
+use protok_scene::builtin;
+use protok_scene::render::FrameSettings;
+
+fn frame(technique: &str, sets: &[&str]) -> Frame {
+    let scene = builtin::scene("shapes").unwrap();
+    let mut fx = EffectRunner::new(
+        builtin_effect("geometry").unwrap(),
+        Some(technique),
+        &Capabilities::protok(),
+    )
+    .unwrap();
+    fx.params_mut().apply_assignments(sets).unwrap();
+    fx.render(
+        &Device::new(2).unwrap(),
+        &Registry::with_builtin(),
+        &scene,
+        &scene.default_camera(),
+        &FrameSettings {
+            width: 160,
+            height: 90,
+            ssaa: 1,
+        },
+    )
+    .unwrap()
+}
+
+#[test]
+fn a_zero_explosion_draws_the_standard_image_through_the_geometry_stage() {
+    let scene = builtin::scene("shapes").unwrap();
+    let cam = scene.default_camera();
+    let standard = render_effect("standard", "forward", &[], &scene, &cam, (160, 90));
+    let exploded = render_effect(
+        "geometry",
+        "explode",
+        &["explode=0"],
+        &scene,
+        &cam,
+        (160, 90),
+    );
+    let differing = standard
+        .iter()
+        .zip(&exploded)
+        .filter(|(a, b)| a != b)
+        .count();
+    assert_eq!(differing, 0, "pixels differ");
+    let f = frame("explode", &["explode=0.2"]);
+    let s = &f.passes[0].stats;
+    assert_eq!(s.geometry_invocations, s.primitives_in);
+    assert_eq!(
+        s.geometry_primitives, s.primitives_in,
+        "one triangle out per triangle in"
+    );
+    let moved = render_effect(
+        "geometry",
+        "explode",
+        &["explode=0.2"],
+        &scene,
+        &cam,
+        (160, 90),
+    );
+    assert!(standard.iter().zip(&moved).filter(|(a, b)| a != b).count() > 100);
+}
+
+#[test]
+fn fins_grow_on_silhouettes_only_as_long_as_asked() {
+    let f = frame("fur", &["fin_length=0.15"]);
+    assert_eq!(f.passes[1].programs, "standard/fins/fur");
+    let fins = &f.passes[1].stats;
+    // Only a small share of the triangles has a silhouette edge.
+    assert!(fins.geometry_primitives > 0 && fins.geometry_primitives < fins.primitives_in);
+    assert!(fins.raster.fragments_written > 0);
+    let flat = frame("fur", &["fin_length=0"]);
+    assert_eq!(
+        flat.passes[1].stats.geometry_primitives,
+        fins.geometry_primitives
+    );
+    assert_eq!(
+        flat.passes[1].stats.raster.fragments_written, 0,
+        "zero-height fins cover nothing"
+    );
+}
+
+#[test]
+fn normals_are_one_line_per_vertex_of_every_triangle() {
+    let f = frame("normals", &[]);
+    let s = &f.passes[1].stats;
+    assert_eq!(s.geometry_primitives, 3 * s.primitives_in);
+    assert!(s.raster.fragments_written > 0);
+}
+
+#[test]
+fn geometry_passes_need_the_geometry_stage_and_registered_programs() {
+    let head = "[effect]\nname = \"t\"\n[[parameter]]\nname = \"explode\"\ntype = \"float\"\ndefault = 0.1\n";
+    let r = Registry::with_builtin();
+    let e = parse_effect(
+        &format!("{head}[[technique]]\nname = \"a\"\n[[technique.pass]]\nname = \"p\"\ngeometry = \"explode\"\nfragment = \"vertex_color\"\n"),
+        std::path::Path::new("t.fx.toml"),
+        &r,
+        &FileIncludes,
+    )
+    .unwrap();
+    assert_eq!(e.techniques[0].requires, vec![Capability::Geometry]);
+    let none = Capabilities(vec![]);
+    let s = e.technique(None, &none).unwrap_err().to_string();
+    assert!(s.contains("needs geometry"), "{s}");
+    let s = parse_effect(
+        &format!("{head}[[technique]]\nname = \"a\"\n[[technique.pass]]\nname = \"p\"\ngeometry = \"explod\"\n"),
+        std::path::Path::new("t.fx.toml"),
+        &r,
+        &FileIncludes,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        s.starts_with("t.fx.toml:")
+            && s.contains("unknown geometry program `explod`")
+            && s.contains("explode, fins, normals"),
+        "{s}"
+    );
+    let s = parse_effect(
+        "[effect]\nname = \"t\"\n[[technique]]\nname = \"a\"\n[[technique.pass]]\nname = \"p\"\ngeometry = \"fins\"\n",
+        std::path::Path::new("t.fx.toml"),
+        &r,
+        &FileIncludes,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        s.contains("geometry program `fins` needs parameter `fin_length`"),
+        "{s}"
+    );
+}

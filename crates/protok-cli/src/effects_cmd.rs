@@ -59,9 +59,13 @@ pub fn describe(e: &Effect, out: &mut String) {
             let reads: Vec<String> = p.inputs.iter().map(|r| target_name(e, *r)).collect();
             let _ = writeln!(
                 out,
-                "    pass {}: {}/{} draw {:?}{}{}{} writes [{}]{}",
+                "    pass {}: {}/{}{} draw {:?}{}{}{} writes [{}]{}",
                 p.name,
                 p.vertex,
+                p.geometry
+                    .as_ref()
+                    .map(|g| format!("{g}/"))
+                    .unwrap_or_default(),
                 p.fragment.as_deref().unwrap_or("depth-only"),
                 p.draw,
                 match p.repeat {
@@ -148,6 +152,23 @@ pub fn listing(only: Option<&str>) -> Result<String, String> {
                 .map(|p| p.info.clone())
                 .unwrap_or_default();
             let _ = writeln!(out, "  {n:<18} {}", info.description);
+        }
+        let _ = writeln!(out, "geometry programs:");
+        for n in registry.geometry_names() {
+            if let Some(g) = registry.geometry_program(&n) {
+                let _ = writeln!(
+                    out,
+                    "  {n:<18} {} ({:?}, at most {} vertices{})",
+                    g.info.description,
+                    g.layout.output,
+                    g.layout.max_vertices,
+                    if g.layout.adjacency {
+                        ", adjacency"
+                    } else {
+                        ""
+                    }
+                );
+            }
         }
         let _ = writeln!(out, "fragment programs:");
         for n in registry.fragment_names() {

@@ -379,6 +379,27 @@ pub const GALLERY_EFFECTS: &[(&str, &str, &str, &str, &[&str])] = &[
         "axial trees (alpha-tested), world-oriented clouds and screen-aligned flipbook sparks (blended, sorted back to front), all instanced",
         &[],
     ),
+    (
+        "geometry",
+        "fur",
+        "shapes",
+        "fur fins extruded by a geometry program on every silhouette edge, found through adjacency",
+        &["fin_length=0.25"],
+    ),
+    (
+        "geometry",
+        "explode",
+        "shapes",
+        "every triangle pushed along its face normal by a geometry program",
+        &[],
+    ),
+    (
+        "geometry",
+        "normals",
+        "shapes",
+        "vertex normals drawn as lines emitted by a geometry program",
+        &[],
+    ),
 ];
 
 fn view_caption(name: &str) -> &'static str {

@@ -294,9 +294,11 @@ impl EffectRunner {
         if wants_adjacency {
             for inst in &order {
                 let key = Arc::as_ptr(&inst.mesh) as usize;
-                if !self.adjacency.contains_key(&key) {
-                    let adj = protok::triangle_adjacency(&inst.mesh.positions, &inst.mesh.indices)?;
-                    self.adjacency.insert(key, adj);
+                if let std::collections::hash_map::Entry::Vacant(e) = self.adjacency.entry(key) {
+                    e.insert(protok::triangle_adjacency(
+                        &inst.mesh.positions,
+                        &inst.mesh.indices,
+                    )?);
                 }
             }
         }

@@ -12,9 +12,14 @@
 //!   through the pipeline:
 //!
 //! ```text
-//! input assembly -> vertex -> clip -> setup + binning -> raster (2x2 quads) -> fragment -> merge
-//!   input.rs      vertex.rs clip.rs     setup.rs            raster.rs        shader.rs  merge.rs
+//! input assembly -> vertex -> [geometry] -> [stream output] -> clip -> setup + binning
+//!   input.rs      vertex.rs  geometry.rs     stream.rs         clip.rs    setup.rs
+//!   -> raster (2x2 quads) -> fragment -> merge
+//!      raster.rs             shader.rs   merge.rs
 //! ```
+//!
+//! The optional stages run through [`Device::draw_geometry`] (a [`GeometryShader`]),
+//! [`Device::draw_stream`] / [`Device::stream_out`] (stream output into [`StreamBuffer`]s).
 //!
 //! ## Hello, triangle
 //! ```

@@ -349,9 +349,10 @@ pub struct PassDraw<'a, 'b> {
     pub(crate) targets: &'a mut RenderTargets<'b>,
     pub(crate) pipeline: &'a Pipeline,
     pub(crate) vs: &'a dyn VertexStage,
-    /// The pass's geometry program and its layout; `indices` are then a triangle list with
-    /// adjacency when the layout asks for it.
+    /// The pass's geometry program and its layout.
     pub(crate) gs: Option<(&'a dyn GeometryStage, GeometryLayout)>,
+    /// `indices` form a triangle list with adjacency (built for the geometry program).
+    pub(crate) adjacency: bool,
     pub(crate) vertices: &'a [StdVertex],
     pub(crate) indices: &'a [u32],
     pub(crate) instances: u32,
@@ -373,7 +374,7 @@ impl<'a> PassDraw<'a, '_> {
                 .draw(self.targets, self.pipeline, &vs, fs, &draw)?,
             Some((gs, layout)) => {
                 let mut pipeline = *self.pipeline;
-                if layout.adjacency && pipeline.topology == Topology::TriangleList {
+                if self.adjacency && pipeline.topology == Topology::TriangleList {
                     pipeline.topology = Topology::TriangleListWithAdjacency;
                 }
                 self.device.draw_geometry(

@@ -535,12 +535,18 @@ impl EffectRunner {
                         };
                         let vs = vprog.make(&context);
                         let gs = gprog.map(|g| (g.make(&context), g.layout));
+                        // Meshes are drawn with adjacency for geometry programs that read
+                        // neighbours (other draws have none: `adjacent` is then `None`).
+                        let mut adjacency = false;
                         let (vertices, indices, instances): (&[StdVertex], &[u32], u32) = match item
                         {
                             DrawItem::Mesh(i) => {
                                 let key = Arc::as_ptr(&i.mesh) as usize;
                                 let indices = match &gs {
-                                    Some((_, l)) if l.adjacency => self.adjacency[&key].as_slice(),
+                                    Some((_, l)) if l.adjacency => {
+                                        adjacency = true;
+                                        self.adjacency[&key].as_slice()
+                                    }
                                     _ => &i.mesh.indices,
                                 };
                                 (self.vertices[&key].1.as_slice(), indices, 1)
@@ -585,6 +591,7 @@ impl EffectRunner {
                             pipeline: &pipeline,
                             vs,
                             gs: gs.as_ref().map(|(g, l)| (&**g as &dyn GeometryStage, *l)),
+                            adjacency,
                             vertices,
                             indices,
                             instances,

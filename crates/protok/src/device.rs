@@ -863,7 +863,10 @@ impl<GS: GeometryShader, const D: usize> PrimSource<D> for GeometryPrims<'_, GS,
 impl<GS: GeometryShader> Stage<GS::In> for WithGeometry<'_, GS> {
     type Out = GS::Out;
     fn expansion(&self) -> usize {
-        self.0.max_vertices().max(1) * self.0.invocations().max(1) as usize
+        self.0
+            .max_vertices()
+            .max(1)
+            .saturating_mul(self.0.invocations().max(1) as usize)
     }
     fn source<'s, const D: usize>(
         &'s self,

@@ -7,7 +7,7 @@ use protok::*;
 use protok_fx::geometry::displacement::{
     grid, height_texture, HeightField, PlainVs, TrueDisplacement,
 };
-use protok_fx::geometry::fins::{FinGs, FinVarying};
+use protok_fx::geometry::fins::{FinGs, FinVarying, FinVs};
 use protok_fx::geometry::fractal::{grow, Tetrahedron};
 use protok_fx::geometry::particles::{Fountain, ParticleSystem};
 use protok_fx::geometry::{mesh_vertices, render_demo, MeshVs, DEMOS};
@@ -101,11 +101,11 @@ fn fins_stand_on_exactly_the_silhouette_edges() {
                 topology: Topology::TriangleListWithAdjacency,
                 ..Pipeline::default()
             },
-            &MeshVs {
+            &FinVs(MeshVs {
                 model: Mat4::IDENTITY,
                 view_projection: vp,
                 color: Vec3::ONE,
-            },
+            }),
             &FinGs {
                 eye,
                 view_projection: vp,

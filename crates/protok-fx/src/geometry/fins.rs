@@ -31,8 +31,111 @@ pub struct FinVarying {
     pub color: Vec3,
 }
 
+/// Whether the counter-clockwise triangle (a, b, c) faces `eye`.
+#[inline]
+pub fn faces_eye(eye: Vec3, a: Vec3, b: Vec3, c: Vec3) -> bool {
+    (b - a).cross(c - a).dot(eye - a) > 0.0
+}
+
+/// Where the fin emitter finds a vertex's world position and normal, and how it makes a fin
+/// vertex from a root vertex and its fin coordinates `(strand coordinate, height)`.
+pub trait FinVertex: Copy {
+    /// World position.
+    fn world(&self) -> Vec3;
+    /// Normal (any length).
+    fn normal(&self) -> Vec3;
+    /// The fin vertex grown from this root at fin coordinates `uv`.
+    fn fin(&self, uv: Vec2) -> Self;
+}
+
+/// The fins of one triangle with adjacency: if the triangle faces `eye`, a fin (a 4-vertex
+/// strip standing on the edge along the vertex normals, `length` high) on every edge whose
+/// neighbour faces away. Strand coordinates run along the edge, `strands` per world unit,
+/// from a phase hashed from the edge's first vertex (stable from frame to frame).
+pub fn emit_fins<V: FinVertex>(
+    t: &GeometryInput<V>,
+    eye: Vec3,
+    view_projection: Mat4,
+    length: f32,
+    strands: f32,
+    out: &mut GeometryEmitter<V>,
+) {
+    let w = |i: usize| t.vertex(i).varyings.world();
+    if !faces_eye(eye, w(0), w(1), w(2)) {
+        return;
+    }
+    for i in 0..3 {
+        let ends = [t.vertex(i).varyings, t.vertex((i + 1) % 3).varyings];
+        let Some(o) = t.adjacent(i) else { return };
+        // The neighbour, wound consistently, is (b, a, o).
+        if faces_eye(eye, ends[1].world(), ends[0].world(), o.varyings.world()) {
+            continue;
+        }
+        let along = (ends[1].world() - ends[0].world()).length() * strands;
+        let a = ends[0].world();
+        let u0 = hash01((a.x * 977.0 + a.y * 613.0 + a.z * 389.0) as i32 as u32) * 7.0;
+        for (end, h) in [(0usize, 0.0f32), (1, 0.0), (0, 1.0), (1, 1.0)] {
+            let s = ends[end];
+            let p = s.world() + s.normal().normalize_or(Vec3::Y) * (length * h);
+            out.emit(VertexOutput::new(
+                view_projection * p.extend(1.0),
+                s.fin(Vec2::new(u0 + along * end as f32, h)),
+            ));
+        }
+        out.end_primitive();
+    }
+}
+
+/// Coverage of fur strands at fin coordinates `uv` (strand coordinate, height in [0, 1]):
+/// strands one unit apart, of hashed lengths, thinning to their tips. `None` between
+/// strands; else `(alpha, height along the strand in [0, 1))`.
+#[inline]
+pub fn strand_coverage(uv: Vec2) -> Option<(f32, f32)> {
+    let strand = uv.x.floor();
+    let len = 0.45 + 0.55 * hash01(strand as i32 as u32);
+    let h = uv.y / len;
+    let across = (uv.x - strand - 0.5).abs() * 2.0;
+    let width = 1.0 - h;
+    if h >= 1.0 || across > width {
+        return None;
+    }
+    Some(((1.0 - across / width.max(1e-3)) * (1.0 - h * h) * 0.95, h))
+}
+
+impl FinVertex for FinVarying {
+    fn world(&self) -> Vec3 {
+        self.world
+    }
+    fn normal(&self) -> Vec3 {
+        self.normal
+    }
+    fn fin(&self, uv: Vec2) -> Self {
+        FinVarying { uv, ..*self }
+    }
+}
+
+/// Vertex program of the fins pass: [`MeshVs`]'s surface, with fin coordinates zero.
+pub struct FinVs(pub MeshVs);
+
+impl VertexShader for FinVs {
+    type Vertex = super::MeshVertex;
+    type Varyings = FinVarying;
+    fn shade(&self, v: &super::MeshVertex, ids: VertexIds) -> VertexOutput<FinVarying> {
+        let o = self.0.shade(v, ids);
+        VertexOutput::new(
+            o.position,
+            FinVarying {
+                uv: Vec2::ZERO,
+                world: o.varyings.world,
+                normal: o.varyings.normal,
+                color: o.varyings.color,
+            },
+        )
+    }
+}
+
 /// Geometry program: one triangle with adjacency in, a fin (a 4-vertex strip) out per
-/// silhouette edge.
+/// silhouette edge ([`emit_fins`]).
 pub struct FinGs {
     /// Eye position (world).
     pub eye: Vec3,
@@ -44,54 +147,20 @@ pub struct FinGs {
     pub strands: f32,
 }
 
-impl FinGs {
-    /// Whether triangle (a, b, c), counter-clockwise, faces the eye.
-    #[inline]
-    pub fn faces_eye(&self, a: Vec3, b: Vec3, c: Vec3) -> bool {
-        (b - a).cross(c - a).dot(self.eye - a) > 0.0
-    }
-}
-
 impl GeometryShader for FinGs {
-    type In = Surface;
+    type In = FinVarying;
     type Out = FinVarying;
     const OUTPUT: GeometryOutput = GeometryOutput::TriangleStrip;
     const MAX_VERTICES: usize = 12;
-    fn shade(&self, t: &GeometryInput<Surface>, out: &mut GeometryEmitter<FinVarying>) {
-        let w = |i: usize| t.vertex(i).varyings.world;
-        if !self.faces_eye(w(0), w(1), w(2)) {
-            return;
-        }
-        for i in 0..3 {
-            let (a, b) = (&t.vertex(i).varyings, &t.vertex((i + 1) % 3).varyings);
-            let Some(o) = t.adjacent(i) else { return };
-            // The neighbour, wound consistently, is (b, a, o).
-            if self.faces_eye(b.world, a.world, o.varyings.world) {
-                continue;
-            }
-            let along = (b.world - a.world).length() * self.strands;
-            // Strand phase from the edge's position, so a fin looks the same from both
-            // triangles' frames and from frame to frame.
-            let u0 =
-                hash01((a.world.x * 977.0 + a.world.y * 613.0 + a.world.z * 389.0) as i32 as u32)
-                    * 7.0;
-            for (end, h) in [(0, 0.0), (1, 0.0), (0, 1.0), (1, 1.0)] {
-                let s = [a, b][end];
-                let n = s.normal.normalize_or(Vec3::Y);
-                let p = s.world + n * (self.length * h);
-                let u = u0 + along * end as f32;
-                out.emit(VertexOutput::new(
-                    self.view_projection * p.extend(1.0),
-                    FinVarying {
-                        uv: Vec2::new(u, h),
-                        world: s.world,
-                        normal: s.normal,
-                        color: s.color,
-                    },
-                ));
-            }
-            out.end_primitive();
-        }
+    fn shade(&self, t: &GeometryInput<FinVarying>, out: &mut GeometryEmitter<FinVarying>) {
+        emit_fins(
+            t,
+            self.eye,
+            self.view_projection,
+            self.length,
+            self.strands,
+            out,
+        );
     }
 }
 
@@ -107,18 +176,7 @@ impl FragmentShader for FurFs {
     type Output = Vec4;
     fn shade(&self, f: &Fragment<FinVarying>) -> Option<Vec4> {
         let v = f.varyings();
-        let strand = v.uv.x.floor();
-        let len = 0.45 + 0.55 * hash01(strand as i32 as u32);
-        let h = v.uv.y / len;
-        if h >= 1.0 {
-            return None;
-        }
-        let across = (v.uv.x - strand - 0.5).abs() * 2.0;
-        let width = 1.0 - h;
-        if across > width {
-            return None;
-        }
-        let alpha = (1.0 - across / width.max(1e-3)) * (1.0 - h * h) * 0.95;
+        let (alpha, h) = strand_coverage(v.uv)?;
         let root = Surface {
             world: v.world,
             normal: v.normal,
@@ -172,7 +230,7 @@ pub fn demo(device: &Device, width: u32, height: u32) -> Result<DemoFrame> {
     let fins = device.draw_geometry(
         &mut targets,
         &pipeline,
-        &vs,
+        &FinVs(vs),
         &FinGs {
             eye,
             view_projection: vp,

@@ -17,13 +17,20 @@ use protok::{
 };
 use protok_scene::render::StdVaryings;
 
-/// Whether the counter-clockwise triangle (a, b, c) faces `eye`.
-#[inline]
-pub fn faces(eye: Vec3, a: Vec3, b: Vec3, c: Vec3) -> bool {
-    (b - a).cross(c - a).dot(eye - a) > 0.0
+impl crate::geometry::fins::FinVertex for StdVaryings {
+    fn world(&self) -> Vec3 {
+        self.world
+    }
+    fn normal(&self) -> Vec3 {
+        self.normal
+    }
+    fn fin(&self, uv: Vec2) -> Self {
+        StdVaryings { uv1: uv, ..*self }
+    }
 }
 
-/// The `fins` geometry program.
+/// The `fins` geometry program ([`crate::geometry::fins::emit_fins`] on standard varyings,
+/// fin coordinates in `uv1`).
 pub struct FinsStage {
     /// Eye (world).
     pub eye: Vec3,
@@ -37,34 +44,14 @@ pub struct FinsStage {
 
 impl GeometryStage for FinsStage {
     fn shade(&self, t: &GeometryInput<StdVaryings>, out: &mut GeometryEmitter<StdVaryings>) {
-        let w = |i: usize| t.vertex(i).varyings.world;
-        if !faces(self.eye, w(0), w(1), w(2)) {
-            return;
-        }
-        for i in 0..3 {
-            let ends = [&t.vertex(i).varyings, &t.vertex((i + 1) % 3).varyings];
-            let Some(o) = t.adjacent(i) else { return };
-            if faces(self.eye, ends[1].world, ends[0].world, o.varyings.world) {
-                continue;
-            }
-            let along = (ends[1].world - ends[0].world).length() * self.strands;
-            let u0 = (ends[0].world.dot(Vec3::new(97.3, 61.1, 38.9)))
-                .fract()
-                .abs()
-                * 7.0;
-            for (end, h) in [(0usize, 0.0f32), (1, 0.0), (0, 1.0), (1, 1.0)] {
-                let s = ends[end];
-                let p = s.world + s.normal.normalize_or(Vec3::Y) * (self.length * h);
-                out.emit(VertexOutput::new(
-                    self.view_projection * p.extend(1.0),
-                    StdVaryings {
-                        uv1: Vec2::new(u0 + along * end as f32, h),
-                        ..*s
-                    },
-                ));
-            }
-            out.end_primitive();
-        }
+        crate::geometry::fins::emit_fins(
+            t,
+            self.eye,
+            self.view_projection,
+            self.length,
+            self.strands,
+            out,
+        );
     }
 }
 
@@ -138,15 +125,7 @@ impl FragmentShader for FurFs {
     type Output = Vec4;
     fn shade(&self, f: &Fragment<StdVaryings>) -> Option<Vec4> {
         let v = f.varyings();
-        let strand = v.uv1.x.floor();
-        let len = 0.45 + 0.55 * crate::geometry::hash01(strand as i32 as u32);
-        let h = v.uv1.y / len;
-        let across = (v.uv1.x - strand - 0.5).abs() * 2.0;
-        let width = 1.0 - h;
-        if h >= 1.0 || across > width {
-            return None;
-        }
-        let alpha = (1.0 - across / width.max(1e-3)) * (1.0 - h * h) * 0.95;
+        let (alpha, h) = crate::geometry::fins::strand_coverage(v.uv1)?;
         let n = v.normal.normalize_or(Vec3::Y);
         let diffuse = 0.5 + 0.5 * n.dot(self.light.0);
         let rgb = self.color * (0.55 + 0.9 * h) * (self.ambient + self.light.1 * diffuse);

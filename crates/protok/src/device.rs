@@ -443,7 +443,9 @@ impl Device {
         let grow = geometry.expansion().max(1);
         let batch = (BATCH_PRIMS / grow).max(256);
         let chunk = (CHUNK_PRIMS / grow).max(32);
-        let busy = run.raster.is_some() || run.stream.is_some() || geometry.has_effects();
+        // Programs have no side effects: with nothing to rasterize or capture, the front end
+        // has nothing to do.
+        let busy = run.raster.is_some() || run.stream.is_some();
         while inst < draw.instance_count {
             let n_inst = group.min(draw.instance_count - inst);
             let first_instance = draw.first_instance.wrapping_add(inst);
@@ -499,7 +501,7 @@ impl Device {
         let setup = run.raster.as_ref().map(|r| (r.1, r.2));
         let planes = run.planes;
         let chunk_starts: Vec<usize> = range.clone().step_by(chunk).collect();
-        let outs: Vec<FrontOut<S::Out, D>> = self.pool.install(|| {
+        let outs: Vec<FrontOut<S::Out>> = self.pool.install(|| {
             chunk_starts
                 .par_iter()
                 .map(|&s| {
@@ -651,7 +653,7 @@ fn to_output<V: Copy, const D: usize>(c: &ClipVertex<V, D>) -> VertexOutput<V> {
 }
 
 /// What one front-end chunk produced.
-struct FrontOut<V, const D: usize> {
+struct FrontOut<V> {
     /// Set-up primitives and bins (when the draw rasterizes).
     chunk: Option<Chunk<V>>,
     /// Vertices for stream output, whole primitives in order (when the draw captures).
@@ -700,11 +702,6 @@ trait Stage<In: Varyings>: Sync {
     type Out: Varyings;
     /// Most output primitives per input primitive.
     fn expansion(&self) -> usize;
-    /// Whether running the stage matters even when nothing is rasterized or captured
-    /// (it does not: programs have no side effects; counters only).
-    fn has_effects(&self) -> bool {
-        false
-    }
     /// The primitives of one instance group.
     fn source<'s, const D: usize>(
         &'s self,

@@ -98,6 +98,10 @@ pub struct VertexContext<'a> {
     pub shadow_view: Option<crate::programs::shadow::ShadowView>,
     /// The billboard set of a `draw = "billboards"` draw.
     pub billboards: Option<&'a protok_scene::scene::BillboardSet>,
+    /// The pass draws the scene mirrored (`view = "mirror"`): `world` includes a
+    /// reflection, so world-space triangles are wound the other way (geometry programs that
+    /// judge facing by winding flip their test).
+    pub mirrored: bool,
 }
 
 /// A geometry program made for one draw: standard varyings in and out.

@@ -532,6 +532,7 @@ impl EffectRunner {
                                 DrawItem::Billboards(b) => Some(b),
                                 _ => None,
                             },
+                            mirrored: mirrored.is_some(),
                         };
                         let vs = vprog.make(&context);
                         let gs = gprog.map(|g| (g.make(&context), g.layout));

@@ -130,6 +130,7 @@ fn context<'a>(
         scene_bounds: (Vec3::splat(-1.0), Vec3::ONE),
         shadow_view: None,
         billboards: Some(set),
+        mirrored: false,
     }
 }
 

@@ -138,3 +138,65 @@ fn geometry_passes_need_the_geometry_stage_and_registered_programs() {
         "{s}"
     );
 }
+
+#[test]
+fn mirrored_passes_explode_outwards_too() {
+    use glam::{Mat4, Vec3, Vec4};
+    use protok::{GeometryEmitter, GeometryInput, Topology, VertexOutput};
+    use protok_scene::render::StdVaryings;
+    let mut params = builtin_effect("geometry").unwrap().params();
+    params.apply_assignments(&["explode=0.5"]).unwrap();
+    let material = protok_scene::scene::Material::default();
+    let moved_z = |mirrored: bool, xs: [f32; 3]| {
+        let ctx = VertexContext {
+            world: Mat4::IDENTITY,
+            normal_matrix: glam::Mat3::IDENTITY,
+            view: Mat4::IDENTITY,
+            view_projection: Mat4::IDENTITY,
+            eye: Vec3::new(0.0, 0.0, 5.0),
+            params: &params,
+            lights: &[],
+            material: &material,
+            time: 0.0,
+            scene_bounds: (Vec3::splat(-1.0), Vec3::ONE),
+            shadow_view: None,
+            billboards: None,
+            mirrored,
+        };
+        let stage = Registry::with_builtin()
+            .geometry_program("explode")
+            .unwrap()
+            .make(&ctx);
+        // A triangle in z = 1 whose outward side is +z (counter-clockwise from +z when
+        // xs = [0, 1, 0]; the mirror image x -> -x is wound the other way).
+        let tri: Vec<VertexOutput<StdVaryings>> = [(xs[0], 0.0), (xs[1], 0.0), (xs[2], 1.0)]
+            .iter()
+            .map(|&(x, y)| {
+                let world = Vec3::new(x, y, 1.0);
+                VertexOutput::new(
+                    world.extend(1.0),
+                    StdVaryings {
+                        world,
+                        color: Vec4::ONE,
+                        ..Default::default()
+                    },
+                )
+            })
+            .collect();
+        let (mut v, mut s) = (Vec::new(), Vec::new());
+        stage.shade(
+            &GeometryInput::new(&tri, Topology::TriangleList, 0, 0, 0),
+            &mut GeometryEmitter::new(&mut v, &mut s, 3),
+        );
+        v[0].varyings.world.z - 1.0
+    };
+    assert!((moved_z(false, [0.0, 1.0, 0.0]) - 0.5).abs() < 1e-6);
+    assert!(
+        (moved_z(true, [0.0, -1.0, 0.0]) - 0.5).abs() < 1e-6,
+        "the mirror image moves outwards"
+    );
+    assert!(
+        (moved_z(false, [0.0, -1.0, 0.0]) + 0.5).abs() < 1e-6,
+        "unflagged, it would move inwards"
+    );
+}

@@ -51,24 +51,28 @@ pub trait FinVertex: Copy {
 /// The fins of one triangle with adjacency: if the triangle faces `eye`, a fin (a 4-vertex
 /// strip standing on the edge along the vertex normals, `length` high) on every edge whose
 /// neighbour faces away. Strand coordinates run along the edge, `strands` per world unit,
-/// from a phase hashed from the edge's first vertex (stable from frame to frame).
+/// from a phase hashed from the edge's first vertex (stable from frame to frame). `mirrored`:
+/// the positions went through a reflection, which reverses every triangle's winding.
+#[allow(clippy::too_many_arguments)]
 pub fn emit_fins<V: FinVertex>(
     t: &GeometryInput<V>,
     eye: Vec3,
     view_projection: Mat4,
     length: f32,
     strands: f32,
+    mirrored: bool,
     out: &mut GeometryEmitter<V>,
 ) {
+    let faces_eye = |a: Vec3, b: Vec3, c: Vec3| faces_eye(eye, a, b, c) != mirrored;
     let w = |i: usize| t.vertex(i).varyings.world();
-    if !faces_eye(eye, w(0), w(1), w(2)) {
+    if !faces_eye(w(0), w(1), w(2)) {
         return;
     }
     for i in 0..3 {
         let ends = [t.vertex(i).varyings, t.vertex((i + 1) % 3).varyings];
         let Some(o) = t.adjacent(i) else { return };
         // The neighbour, wound consistently, is (b, a, o).
-        if faces_eye(eye, ends[1].world(), ends[0].world(), o.varyings.world()) {
+        if faces_eye(ends[1].world(), ends[0].world(), o.varyings.world()) {
             continue;
         }
         let along = (ends[1].world() - ends[0].world()).length() * strands;
@@ -159,6 +163,7 @@ impl GeometryShader for FinGs {
             self.view_projection,
             self.length,
             self.strands,
+            false,
             out,
         );
     }

@@ -40,6 +40,8 @@ pub struct FinsStage {
     pub length: f32,
     /// Strands per world unit.
     pub strands: f32,
+    /// Positions are mirrored (windings reversed).
+    pub mirrored: bool,
 }
 
 impl GeometryStage for FinsStage {
@@ -50,6 +52,7 @@ impl GeometryStage for FinsStage {
             self.view_projection,
             self.length,
             self.strands,
+            self.mirrored,
             out,
         );
     }
@@ -59,7 +62,8 @@ impl GeometryStage for FinsStage {
 pub struct ExplodeStage {
     /// World to clip.
     pub view_projection: Mat4,
-    /// Distance along the face normal.
+    /// Distance along the face normal (negated for mirrored positions, whose windings are
+    /// reversed, so triangles still move outwards).
     pub distance: f32,
 }
 
@@ -165,6 +169,7 @@ pub fn register(r: &mut Registry) {
             view_projection: c.view_projection,
             length: c.params.float("fin_length"),
             strands: 10.0 / c.params.float("fin_length").max(1e-3),
+            mirrored: c.mirrored,
         },
     );
     r.register_geometry(
@@ -178,7 +183,11 @@ pub fn register(r: &mut Registry) {
         },
         |c: &VertexContext| ExplodeStage {
             view_projection: c.view_projection,
-            distance: c.params.float("explode"),
+            distance: if c.mirrored {
+                -c.params.float("explode")
+            } else {
+                c.params.float("explode")
+            },
         },
     );
     r.register_geometry(

@@ -2,26 +2,8 @@
 //! `gs_displacement.png` (or the path given) and prints what each pass did.
 //!
 //! `cargo run --release -p protok-fx --example gs_displacement [-- out.png]`
+mod common;
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let out = std::env::args()
-        .nth(1)
-        .unwrap_or_else(|| "gs_displacement.png".into());
-    let device = protok::Device::new(0)?;
-    let t = std::time::Instant::now();
-    let frame = protok_fx::geometry::render_demo("displacement", &device, 960, 540)?;
-    println!("displacement: {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
-    for (name, s) in &frame.passes {
-        println!(
-            "  {name}: {} primitives in, {} geometry invocations, {} emitted, {} captured, {} rasterized, {} fragments",
-            s.primitives_in,
-            s.geometry_invocations,
-            s.geometry_primitives,
-            s.stream.primitives_written,
-            s.primitives_rasterized,
-            s.raster.fragments_written
-        );
-    }
-    frame.image.save_png(&out)?;
-    println!("wrote {out}");
-    Ok(())
+    common::run("displacement")
 }

@@ -376,34 +376,32 @@ impl EffectRunner {
                         pass.clear_stencil.unwrap_or(0),
                     );
                 }
-                let vprog =
-                    registry
-                        .vertex_program(&pass.vertex)
-                        .ok_or_else(|| Error::Program {
-                            pass: pass.name.clone(),
-                            program: pass.vertex.clone(),
-                            why: "not registered".into(),
-                        })?;
-                let gprog = match &pass.geometry {
-                    Some(g) => {
-                        Some(registry.geometry_program(g).ok_or_else(|| Error::Program {
-                            pass: pass.name.clone(),
-                            program: g.clone(),
-                            why: "not registered".into(),
-                        })?)
-                    }
-                    None => None,
+                let not_registered = |program: &str| Error::Program {
+                    pass: pass.name.clone(),
+                    program: program.to_string(),
+                    why: "not registered".into(),
                 };
-                let fprog = match &pass.fragment {
-                    Some(f) => {
-                        Some(registry.fragment_program(f).ok_or_else(|| Error::Program {
-                            pass: pass.name.clone(),
-                            program: f.clone(),
-                            why: "not registered".into(),
-                        })?)
-                    }
-                    None => None,
-                };
+                let vprog = registry
+                    .vertex_program(&pass.vertex)
+                    .ok_or_else(|| not_registered(&pass.vertex))?;
+                let gprog = pass
+                    .geometry
+                    .as_deref()
+                    .map(|g| {
+                        registry
+                            .geometry_program(g)
+                            .ok_or_else(|| not_registered(g))
+                    })
+                    .transpose()?;
+                let fprog = pass
+                    .fragment
+                    .as_deref()
+                    .map(|f| {
+                        registry
+                            .fragment_program(f)
+                            .ok_or_else(|| not_registered(f))
+                    })
+                    .transpose()?;
                 let repeats: Vec<(Option<usize>, Option<ShadowView>)> = match pass.repeat {
                     Repeat::Once => vec![(None, None)],
                     Repeat::PerLight => (0..lights.len()).map(|l| (Some(l), None)).collect(),

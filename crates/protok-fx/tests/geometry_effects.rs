@@ -3,33 +3,31 @@
 //! when the program reads neighbours.
 mod common;
 
-use common::render_effect;
-use protok::Device;
+use common::{effect_frame, render_effect};
 use protok_fx::*;
 use protok_scene::builtin;
-use protok_scene::render::FrameSettings;
 
+/// The `shapes` scene through the `geometry` effect at 160x90.
 fn frame(technique: &str, sets: &[&str]) -> Frame {
     let scene = builtin::scene("shapes").unwrap();
-    let mut fx = EffectRunner::new(
-        builtin_effect("geometry").unwrap(),
-        Some(technique),
-        &Capabilities::protok(),
-    )
-    .unwrap();
-    fx.params_mut().apply_assignments(sets).unwrap();
-    fx.render(
-        &Device::new(2).unwrap(),
-        &Registry::with_builtin(),
+    effect_frame(
+        "geometry",
+        technique,
+        sets,
         &scene,
         &scene.default_camera(),
-        &FrameSettings {
-            width: 160,
-            height: 90,
-            ssaa: 1,
-        },
+        (160, 90),
     )
-    .unwrap()
+}
+
+/// An effect file's text parsed against the built-in registry.
+fn parse(text: &str) -> Result<Effect> {
+    parse_effect(
+        text,
+        std::path::Path::new("t.fx.toml"),
+        &Registry::with_builtin(),
+        &FileIncludes,
+    )
 }
 
 #[test]
@@ -99,24 +97,13 @@ fn normals_are_one_line_per_vertex_of_every_triangle() {
 #[test]
 fn geometry_passes_need_the_geometry_stage_and_registered_programs() {
     let head = "[effect]\nname = \"t\"\n[[parameter]]\nname = \"explode\"\ntype = \"float\"\ndefault = 0.1\n";
-    let r = Registry::with_builtin();
-    let e = parse_effect(
-        &format!("{head}[[technique]]\nname = \"a\"\n[[technique.pass]]\nname = \"p\"\ngeometry = \"explode\"\nfragment = \"vertex_color\"\n"),
-        std::path::Path::new("t.fx.toml"),
-        &r,
-        &FileIncludes,
-    )
+    let e = parse(&format!("{head}[[technique]]\nname = \"a\"\n[[technique.pass]]\nname = \"p\"\ngeometry = \"explode\"\nfragment = \"vertex_color\"\n"))
     .unwrap();
     assert_eq!(e.techniques[0].requires, vec![Capability::Geometry]);
     let none = Capabilities(vec![]);
     let s = e.technique(None, &none).unwrap_err().to_string();
     assert!(s.contains("needs geometry"), "{s}");
-    let s = parse_effect(
-        &format!("{head}[[technique]]\nname = \"a\"\n[[technique.pass]]\nname = \"p\"\ngeometry = \"explod\"\n"),
-        std::path::Path::new("t.fx.toml"),
-        &r,
-        &FileIncludes,
-    )
+    let s = parse(&format!("{head}[[technique]]\nname = \"a\"\n[[technique.pass]]\nname = \"p\"\ngeometry = \"explod\"\n"))
     .unwrap_err()
     .to_string();
     assert!(
@@ -125,12 +112,7 @@ fn geometry_passes_need_the_geometry_stage_and_registered_programs() {
             && s.contains("explode, fins, normals"),
         "{s}"
     );
-    let s = parse_effect(
-        "[effect]\nname = \"t\"\n[[technique]]\nname = \"a\"\n[[technique.pass]]\nname = \"p\"\ngeometry = \"fins\"\n",
-        std::path::Path::new("t.fx.toml"),
-        &r,
-        &FileIncludes,
-    )
+    let s = parse("[effect]\nname = \"t\"\n[[technique]]\nname = \"a\"\n[[technique.pass]]\nname = \"p\"\ngeometry = \"fins\"\n")
     .unwrap_err()
     .to_string();
     assert!(

@@ -12,7 +12,8 @@ mod common;
 const W: u32 = 160;
 const H: u32 = 120;
 
-fn scene(with_cube: bool, light_dir: Vec3) -> Scene {
+/// A black scene with a rough floor `size` on a side; returns it and the floor's material.
+fn floor_scene(size: f32) -> (Scene, usize) {
     let mut s = Scene {
         background: Vec4::new(0.0, 0.0, 0.0, 1.0),
         ..Scene::default()
@@ -21,7 +22,12 @@ fn scene(with_cube: bool, light_dir: Vec3) -> Scene {
         roughness: 1.0,
         ..Material::default()
     });
-    s.add(Arc::new(procedural::plane(10.0, 1)), m, Mat4::IDENTITY);
+    s.add(Arc::new(procedural::plane(size, 1)), m, Mat4::IDENTITY);
+    (s, m)
+}
+
+fn scene(with_cube: bool, light_dir: Vec3) -> Scene {
+    let (mut s, m) = floor_scene(10.0);
     if with_cube {
         s.add(
             Arc::new(procedural::cube(1.0)),
@@ -146,15 +152,7 @@ fn light_frusta_contain_the_scene() {
 
 /// A point light at (0, 1, 0) with a small box on each side (±x, ±z) at half its height.
 fn point_scene() -> (Scene, Camera) {
-    let mut s = Scene {
-        background: Vec4::new(0.0, 0.0, 0.0, 1.0),
-        ..Scene::default()
-    };
-    let m = s.add_material(Material {
-        roughness: 1.0,
-        ..Material::default()
-    });
-    s.add(Arc::new(procedural::plane(14.0, 1)), m, Mat4::IDENTITY);
+    let (mut s, m) = floor_scene(14.0);
     for d in [Vec3::X, Vec3::NEG_X, Vec3::Z, Vec3::NEG_Z] {
         s.add(
             Arc::new(procedural::cube(0.4)),

@@ -49,6 +49,16 @@ fn texture_from(size: u32, format: ColorFormat, texels: impl Iterator<Item = Vec
     t
 }
 
+/// A `size` x `size` texture whose texel (x, y) is `f(x, y)` (row-major, row 0 at v = 0),
+/// in `format`, with a full mip chain.
+fn texture_at(size: u32, format: ColorFormat, f: impl Fn(u32, u32) -> Vec4) -> Texture {
+    texture_from(
+        size,
+        format,
+        (0..size * size).map(|i| f(i % size, i / size)),
+    )
+}
+
 /// A `size` x `size` checkerboard of `cell`-texel squares (`cell` at least 1): texel (x, y)
 /// is `c0` where `x / cell + y / cell` is even, `c1` where it is odd. The colours are sRGB
 /// bytes; the texture is `Rgba8Srgb` with a full mip chain.
@@ -294,48 +304,40 @@ pub fn sky_cube(size: u32) -> Texture {
 /// trunk's foot is at the middle of the bottom row.
 pub fn tree_sprite(size: u32, seed: u32) -> Texture {
     let s = size as f32;
-    texture_from(
-        size,
-        ColorFormat::Rgba8Srgb,
-        (0..size * size).map(move |i| {
-            let (x, y) = ((i % size) as f32 + 0.5, (i / size) as f32 + 0.5);
-            let (u, v) = (x / s - 0.5, y / s); // u across from the centre, v down from the top
-            let n = fractal_noise(x / s, y / s, size, 3, seed);
-            if u.abs() < 0.045 && v > 0.72 {
-                return (Vec3::new(0.25, 0.16, 0.08) * (0.8 + 0.4 * n)).extend(1.0);
-            }
-            // Three stacked triangles, wider toward the bottom, with ragged edges.
-            for (top, bottom, width) in [(0.02, 0.38, 0.22), (0.2, 0.58, 0.32), (0.4, 0.8, 0.42)] {
-                if v >= top && v <= bottom {
-                    let half = width * (v - top) / (bottom - top) * (0.85 + 0.3 * n);
-                    if u.abs() <= half {
-                        let shade = 0.6 + 0.4 * (1.0 - u.abs() / half.max(1e-3)) * n + 0.2 * v;
-                        return (Vec3::new(0.08, 0.32, 0.1) * shade).extend(1.0);
-                    }
+    texture_at(size, ColorFormat::Rgba8Srgb, move |x, y| {
+        let (x, y) = (x as f32 + 0.5, y as f32 + 0.5);
+        let (u, v) = (x / s - 0.5, y / s); // u across from the centre, v down from the top
+        let n = fractal_noise(x / s, y / s, size, 3, seed);
+        if u.abs() < 0.045 && v > 0.72 {
+            return (Vec3::new(0.25, 0.16, 0.08) * (0.8 + 0.4 * n)).extend(1.0);
+        }
+        // Three stacked triangles, wider toward the bottom, with ragged edges.
+        for (top, bottom, width) in [(0.02, 0.38, 0.22), (0.2, 0.58, 0.32), (0.4, 0.8, 0.42)] {
+            if v >= top && v <= bottom {
+                let half = width * (v - top) / (bottom - top) * (0.85 + 0.3 * n);
+                if u.abs() <= half {
+                    let shade = 0.6 + 0.4 * (1.0 - u.abs() / half.max(1e-3)) * n + 0.2 * v;
+                    return (Vec3::new(0.08, 0.32, 0.1) * shade).extend(1.0);
                 }
             }
-            Vec4::ZERO
-        }),
-    )
+        }
+        Vec4::ZERO
+    })
 }
 
 /// A soft cloud sprite for world-oriented billboards: white, alpha a noisy blob fading to 0
 /// at the edges, `size` x `size`, `Rgba8Unorm` with mipmaps.
 pub fn cloud_sprite(size: u32, seed: u32) -> Texture {
     let s = size as f32;
-    texture_from(
-        size,
-        ColorFormat::Rgba8Unorm,
-        (0..size * size).map(move |i| {
-            let (x, y) = ((i % size) as f32 + 0.5, (i / size) as f32 + 0.5);
-            let (u, v) = (x / s * 2.0 - 1.0, y / s * 2.0 - 1.0);
-            let r = (u * u + v * v * 1.6).sqrt();
-            let n = fractal_noise(x / s, y / s, size, 5, seed);
-            let a = (smoothstep(1.0, 0.35, r) * (0.45 + 0.9 * n)).clamp(0.0, 1.0);
-            let grey = 0.82 + 0.18 * (1.0 - v * 0.5) * n;
-            Vec4::new(grey, grey, grey * 1.02, a)
-        }),
-    )
+    texture_at(size, ColorFormat::Rgba8Unorm, move |x, y| {
+        let (x, y) = (x as f32 + 0.5, y as f32 + 0.5);
+        let (u, v) = (x / s * 2.0 - 1.0, y / s * 2.0 - 1.0);
+        let r = (u * u + v * v * 1.6).sqrt();
+        let n = fractal_noise(x / s, y / s, size, 5, seed);
+        let a = (smoothstep(1.0, 0.35, r) * (0.45 + 0.9 * n)).clamp(0.0, 1.0);
+        let grey = 0.82 + 0.18 * (1.0 - v * 0.5) * n;
+        Vec4::new(grey, grey, grey * 1.02, a)
+    })
 }
 
 /// A flipbook of a spark burning out, for screen-aligned particles: `cols` x `rows` frames
@@ -344,28 +346,23 @@ pub fn cloud_sprite(size: u32, seed: u32) -> Texture {
 pub fn spark_flipbook(cell: u32, cols: u32, rows: u32) -> Texture {
     let size = cell * cols.max(rows);
     let frames = (cols * rows).max(1) as f32;
-    texture_from(
-        size,
-        ColorFormat::Rgba8Unorm,
-        (0..size * size).map(move |i| {
-            let (x, y) = (i % size, i / size);
-            let (cx, cy) = (x / cell, y / cell);
-            if cx >= cols || cy >= rows {
-                return Vec4::ZERO;
-            }
-            let t = (cy * cols + cx) as f32 / (frames - 1.0).max(1.0);
-            let u = ((x % cell) as f32 + 0.5) / cell as f32 * 2.0 - 1.0;
-            let v = ((y % cell) as f32 + 0.5) / cell as f32 * 2.0 - 1.0;
-            let r = (u * u + v * v).sqrt();
-            let ray = (1.0 - (u * v).abs().sqrt() * 3.0).max(0.0) * smoothstep(1.0, 0.0, r);
-            let glow = smoothstep(0.9 - 0.5 * t, 0.0, r);
-            let a = (glow + ray * 0.6).clamp(0.0, 1.0) * (1.0 - 0.7 * t);
-            let hot = Vec4::new(1.0, 0.95, 0.7, 1.0);
-            let cool = Vec4::new(1.0, 0.3, 0.08, 1.0);
-            let c = hot.lerp(cool, t);
-            Vec4::new(c.x, c.y, c.z, a)
-        }),
-    )
+    texture_at(size, ColorFormat::Rgba8Unorm, move |x, y| {
+        let (cx, cy) = (x / cell, y / cell);
+        if cx >= cols || cy >= rows {
+            return Vec4::ZERO;
+        }
+        let t = (cy * cols + cx) as f32 / (frames - 1.0).max(1.0);
+        let u = ((x % cell) as f32 + 0.5) / cell as f32 * 2.0 - 1.0;
+        let v = ((y % cell) as f32 + 0.5) / cell as f32 * 2.0 - 1.0;
+        let r = (u * u + v * v).sqrt();
+        let ray = (1.0 - (u * v).abs().sqrt() * 3.0).max(0.0) * smoothstep(1.0, 0.0, r);
+        let glow = smoothstep(0.9 - 0.5 * t, 0.0, r);
+        let a = (glow + ray * 0.6).clamp(0.0, 1.0) * (1.0 - 0.7 * t);
+        let hot = Vec4::new(1.0, 0.95, 0.7, 1.0);
+        let cool = Vec4::new(1.0, 0.3, 0.08, 1.0);
+        let c = hot.lerp(cool, t);
+        Vec4::new(c.x, c.y, c.z, a)
+    })
 }
 
 #[cfg(test)]

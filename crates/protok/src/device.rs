@@ -506,7 +506,12 @@ impl Device {
                 .par_iter()
                 .map(|&s| {
                     let e = (s + chunk).min(range.end);
-                    let mut prims: Vec<RasterPrim<S::Out>> = Vec::new();
+                    // Room for clipping's extra triangles; a geometry program's output grows it.
+                    let mut prims: Vec<RasterPrim<S::Out>> = if setup.is_some() {
+                        Vec::with_capacity((e - s) + (e - s) / 4)
+                    } else {
+                        Vec::new()
+                    };
                     let mut captured: Vec<VertexOutput<S::Out>> = Vec::new();
                     let mut poly: Vec<ClipVertex<S::Out, D>> = Vec::new();
                     let mut win: Vec<WindowVertex<S::Out>> = Vec::new();

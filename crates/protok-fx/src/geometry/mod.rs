@@ -185,14 +185,9 @@ impl Lit {
             n = -n;
         }
         let v = (self.eye - s.world).normalize_or(Vec3::Z);
-        let h = (v + self.light).normalize_or(n);
-        let diffuse = n.dot(self.light).max(0.0);
-        let spec = if diffuse > 0.0 {
-            n.dot(h).max(0.0).powf(40.0) * self.specular
-        } else {
-            0.0
-        };
-        s.color * (self.ambient + (1.0 - self.ambient) * diffuse) + Vec3::splat(spec)
+        let (diffuse, spec) = crate::lighting::blinn_phong_terms(n, v, self.light, 40.0);
+        s.color * (self.ambient + (1.0 - self.ambient) * diffuse)
+            + Vec3::splat(spec * self.specular)
     }
 }
 

@@ -15,8 +15,22 @@ pub fn render_effect(
     sets: &[&str],
     scene: &Scene,
     camera: &Camera,
-    (w, h): (u32, u32),
+    size: (u32, u32),
 ) -> Vec<Vec4> {
+    effect_frame(effect, technique, sets, scene, camera, size)
+        .image
+        .read_linear()
+}
+
+/// The whole frame (image and pass reports) of [`render_effect`].
+pub fn effect_frame(
+    effect: &str,
+    technique: &str,
+    sets: &[&str],
+    scene: &Scene,
+    camera: &Camera,
+    (w, h): (u32, u32),
+) -> Frame {
     let registry = Registry::with_builtin();
     let mut fx = EffectRunner::new(
         builtin_effect(effect).unwrap(),
@@ -37,8 +51,6 @@ pub fn render_effect(
         },
     )
     .unwrap()
-    .image
-    .read_linear()
 }
 
 /// Index of the pixel of a `w` x `h` image that world point `p` projects to through `camera`.

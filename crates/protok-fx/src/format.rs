@@ -758,57 +758,38 @@ fn read_pass(
 ) -> Result<Pass> {
     let span = p.span();
     let p = p.get_ref();
-    let vertex = match &p.vertex {
-        Some(v) => {
-            if registry.vertex_program(v.get_ref()).is_none() {
-                return Err(src.err(
-                    v.span(),
-                    format!(
-                        "unknown vertex program `{}`; the registered ones are: {}",
-                        v.get_ref(),
-                        registry.vertex_names().join(", ")
-                    ),
-                ));
-            }
-            v.get_ref().clone()
+    // A program name must be registered for its stage.
+    let program = |name: &Spanned<String>, stage: &str, names: Vec<String>| -> Result<String> {
+        if names.iter().any(|n| n == name.get_ref()) {
+            Ok(name.get_ref().clone())
+        } else {
+            Err(src.err(
+                name.span(),
+                format!(
+                    "unknown {stage} program `{}`; the registered ones are: {}",
+                    name.get_ref(),
+                    names.join(", ")
+                ),
+            ))
         }
+    };
+    let vertex = match &p.vertex {
+        Some(v) => program(v, "vertex", registry.vertex_names())?,
         None if p.draw.as_ref().is_some_and(|d| d.get_ref() == "fullscreen") => {
             "fullscreen".to_string()
         }
         None => "standard".to_string(),
     };
-    let geometry = match &p.geometry {
-        Some(g) => {
-            if registry.geometry_program(g.get_ref()).is_none() {
-                return Err(src.err(
-                    g.span(),
-                    format!(
-                        "unknown geometry program `{}`; the registered ones are: {}",
-                        g.get_ref(),
-                        registry.geometry_names().join(", ")
-                    ),
-                ));
-            }
-            Some(g.get_ref().clone())
-        }
-        None => None,
-    };
-    let fragment = match &p.fragment {
-        Some(f) => {
-            if registry.fragment_program(f.get_ref()).is_none() {
-                return Err(src.err(
-                    f.span(),
-                    format!(
-                        "unknown fragment program `{}`; the registered ones are: {}",
-                        f.get_ref(),
-                        registry.fragment_names().join(", ")
-                    ),
-                ));
-            }
-            Some(f.get_ref().clone())
-        }
-        None => None,
-    };
+    let geometry = p
+        .geometry
+        .as_ref()
+        .map(|g| program(g, "geometry", registry.geometry_names()))
+        .transpose()?;
+    let fragment = p
+        .fragment
+        .as_ref()
+        .map(|f| program(f, "fragment", registry.fragment_names()))
+        .transpose()?;
     let draw = match &p.draw {
         Some(d) => pick(
             src,

@@ -211,7 +211,8 @@ impl<S: TexelSource> FragmentShader for PhongFs<'_, S> {
         let h = (l + view).normalize();
         let ndl = n.dot(l).max(0.0);
         let spec = if ndl > 0.0 {
-            n.dot(h).max(0.0).powf(32.0)
+            // x^32 by five squarings (the exponent is a constant, as a shader compiler sees it).
+            n.dot(h).max(0.0).powi(32)
         } else {
             0.0
         };

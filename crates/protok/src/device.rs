@@ -908,17 +908,61 @@ fn raster_tiles<FS: FragmentShader, const M: u8>(
         .enumerate()
         .map(|(t, mut tile)| {
             let mut st = RasterStats::default();
-            for c in chunks {
-                for &pi in c.bin(t) {
-                    rasterize::<FS, M>(fs, be, &c.prims[pi as usize], &mut tile, &mut st);
-                }
-            }
+            run_tile::<FS, M>(fs, be, chunks, t, &mut tile, &mut st);
             st
         })
         .reduce(RasterStats::default, |mut a, b| {
             a.add(&b);
             a
         })
+}
+
+/// One tile's bins of every chunk, in order, compiled for the widest vector instructions the
+/// CPU has (AVX2 and FMA where present; the same arithmetic, so the same bits, either way).
+fn run_tile<FS: FragmentShader, const M: u8>(
+    fs: &FS,
+    be: &BackEnd,
+    chunks: &[Chunk<FS::Varyings>],
+    t: usize,
+    tile: &mut TileTargets,
+    st: &mut RasterStats,
+) {
+    #[inline(always)]
+    fn body<FS: FragmentShader, const M: u8>(
+        fs: &FS,
+        be: &BackEnd,
+        chunks: &[Chunk<FS::Varyings>],
+        t: usize,
+        tile: &mut TileTargets,
+        st: &mut RasterStats,
+    ) {
+        for c in chunks {
+            for &pi in c.bin(t) {
+                rasterize::<FS, M>(fs, be, &c.prims[pi as usize], tile, st);
+            }
+        }
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx2,fma,bmi1,bmi2")]
+        fn wide<FS: FragmentShader, const M: u8>(
+            fs: &FS,
+            be: &BackEnd,
+            chunks: &[Chunk<FS::Varyings>],
+            t: usize,
+            tile: &mut TileTargets,
+            st: &mut RasterStats,
+        ) {
+            body::<FS, M>(fs, be, chunks, t, tile, st)
+        }
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU has the features `wide` is compiled for (checked just above).
+            unsafe { wide::<FS, M>(fs, be, chunks, t, tile, st) };
+            return;
+        }
+    }
+    body::<FS, M>(fs, be, chunks, t, tile, st)
 }
 
 /// Set-up primitives of one front-end chunk and their tile bins (counting-sorted by tile,
@@ -1051,6 +1095,7 @@ fn back_end<FS: FragmentShader>(targets: &RenderTargets, p: &Pipeline, vp: &View
         zmin: vp.min_depth.min(vp.max_depth),
         zmax: vp.min_depth.max(vp.max_depth),
         early: !FS::WRITES_DEPTH && (!FS::MAY_DISCARD || side_effect_free),
+        alpha_over: p.targets.first().and_then(|t| t.blend) == Some(crate::BlendState::ALPHA),
         lower_left: p.raster.fill_rule == crate::FillRule::BottomLeft,
         fb_height: targets.grid().map(|g| g.height as i32).unwrap_or(0),
     }

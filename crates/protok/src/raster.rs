@@ -60,6 +60,9 @@ pub(crate) struct BackEnd {
     pub zmax: f32,
     /// Early tests allowed (the shader can't change their outcome or side effects).
     pub early: bool,
+    /// The first target blends with [`BlendState::ALPHA`] (the inline RGBA8 blend then
+    /// skips the factor lookups).
+    pub alpha_over: bool,
     /// The framebuffer origin is the lower-left corner (`FillRule::BottomLeft`).
     pub lower_left: bool,
     /// Framebuffer height in pixels (window y = height - 1 - row with `lower_left`).
@@ -107,6 +110,7 @@ impl RasterStats {
 }
 
 /// Rasterizes one primitive into one tile.
+#[inline(always)]
 pub(crate) fn rasterize<FS: FragmentShader, const M: u8>(
     fs: &FS,
     be: &BackEnd,
@@ -142,6 +146,11 @@ pub(crate) fn rasterize<FS: FragmentShader, const M: u8>(
         while bx < x1 {
             if !block_outside(e, bx, by, BLOCK) {
                 let full = block_inside(e, bx, by, BLOCK);
+                if full && bx >= x0 && by >= y0 && bx + BLOCK <= x1 && by + BLOCK <= y1 {
+                    shade_block::<FS, M>(fs, be, prim, tile, bx, by, stats);
+                    bx += BLOCK;
+                    continue;
+                }
                 let area = [
                     bx.max(x0),
                     by.max(y0),
@@ -221,6 +230,71 @@ fn quads<FS: FragmentShader, const M: u8>(
     }
 }
 
+/// Screen-space barycentrics, window depths and depth keys of the four lanes of a quad.
+#[derive(Clone, Copy)]
+struct QuadPrep {
+    lin: [(f32, f32); 4],
+    depth: [f32; 4],
+    keys: [u32; 4],
+}
+
+/// The lanes' barycentrics from the exact edge functions at lane 0 (`e_ab0`, `e_ca0`),
+/// stepped to the other lanes by the per-pixel increments of the same functions; their
+/// depths, and the depth keys quantized once for the test and the write.
+#[inline(always)]
+fn prepare<V, const M: u8>(be: &BackEnd, prim: &RasterPrim<V>, e_ab0: i64, e_ca0: i64) -> QuadPrep {
+    let [za, zb, zc] = prim.z;
+    let mut lin = [(0.0f32, 0.0f32); 4];
+    let mut depth = [0.0f32; 4];
+    let lb0 = e_ca0 as f32 * prim.inv_area;
+    let lc0 = e_ab0 as f32 * prim.inv_area;
+    let [bx, by] = prim.lb_step;
+    let [cx, cy] = prim.lc_step;
+    let steps = [(0.0, 0.0), (bx, cx), (by, cy), (bx + by, cx + cy)];
+    for l in 0..4 {
+        let (lb, lc) = (lb0 + steps[l].0, lc0 + steps[l].1);
+        lin[l] = (lb, lc);
+        depth[l] = (za + lb * (zb - za) + lc * (zc - za)).clamp(be.zmin, be.zmax);
+    }
+    let mut keys = [0u32; 4];
+    if let (true, Some(dc)) = (M & DEPTH != 0, &be.depth) {
+        for (k, &z) in keys.iter_mut().zip(&depth) {
+            *k = dc.format.quantize(z);
+        }
+    }
+    QuadPrep { lin, depth, keys }
+}
+
+/// Index in the tile of lane `l` of the quad at `(qx, qy)`.
+#[inline(always)]
+fn lane_index(tile: &TileTargets, qx: i32, qy: i32, l: usize) -> usize {
+    let base = ((qy - tile.y0) as usize) * TILE_SIZE as usize + (qx - tile.x0) as usize;
+    base + (l >> 1) * TILE_SIZE as usize + (l & 1)
+}
+
+/// The early stencil and depth tests of the lanes in `coverage`: the lanes that stay live.
+#[inline(always)]
+fn early_tests<const M: u8>(
+    be: &BackEnd,
+    front: bool,
+    tile: &mut TileTargets,
+    qx: i32,
+    qy: i32,
+    coverage: u8,
+    keys: &[u32; 4],
+    stats: &mut RasterStats,
+) -> u8 {
+    let mut live = coverage;
+    for (l, &key) in keys.iter().enumerate() {
+        if live & (1 << l) != 0
+            && !test_lane::<M>(be, front, tile, lane_index(tile, qx, qy, l), key, stats)
+        {
+            live &= !(1 << l);
+        }
+    }
+    live
+}
+
 /// Interpolates, tests, shades and merges one 2x2 quad.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
@@ -238,46 +312,260 @@ fn shade_quad<FS: FragmentShader, const M: u8>(
 ) {
     stats.quads += 1;
     stats.fragments_covered += coverage.count_ones() as u64;
-    let [za, zb, zc] = prim.z;
-    let mut lin = [(0.0f32, 0.0f32); 4];
-    let mut depth = [0.0f32; 4];
-    // Screen-space barycentrics from the exact edge functions at lane 0, stepped to the
-    // other lanes by the per-pixel increments of the same functions.
-    let lb0 = e_ca[0] as f32 * prim.inv_area;
-    let lc0 = e_ab[0] as f32 * prim.inv_area;
-    let [bx, by] = prim.lb_step;
-    let [cx, cy] = prim.lc_step;
-    let steps = [(0.0, 0.0), (bx, cx), (by, cy), (bx + by, cx + cy)];
-    for l in 0..4 {
-        let (lb, lc) = (lb0 + steps[l].0, lc0 + steps[l].1);
-        lin[l] = (lb, lc);
-        depth[l] = (za + lb * (zb - za) + lc * (zc - za)).clamp(be.zmin, be.zmax);
-    }
-    // Depth keys, quantized once for the test and the write.
-    let mut keys = [0u32; 4];
-    if let (true, Some(dc)) = (M & DEPTH != 0, &be.depth) {
-        for (k, &z) in keys.iter_mut().zip(&depth) {
-            *k = dc.format.quantize(z);
-        }
-    }
-
-    let base = ((qy - tile.y0) as usize) * TILE_SIZE as usize + (qx - tile.x0) as usize;
-    let lane_index = |l: usize| base + (l >> 1) * TILE_SIZE as usize + (l & 1);
-
+    let prep = prepare::<_, M>(be, prim, e_ab[0], e_ca[0]);
     // Early tests, before any interpolation: decide which lanes are shaded.
     let mut live = coverage;
     if be.early && M & (DEPTH | STENCIL) != 0 {
-        for (l, &key) in keys.iter().enumerate() {
-            if live & (1 << l) != 0
-                && !test_lane::<M>(be, prim.front, tile, lane_index(l), key, stats)
-            {
-                live &= !(1 << l);
-            }
-        }
+        live = early_tests::<M>(be, prim.front, tile, qx, qy, coverage, &prep.keys, stats);
         if live == 0 {
             return;
         }
     }
+    shade_lanes::<FS, M>(
+        fs, be, prim, tile, qx, qy, coverage, live, &prep, false, stats,
+    );
+}
+
+/// `x.clamp(lo, hi)` without the `lo <= hi` assertion (checked once per draw), so that a
+/// block's lanes vectorise; the same value for every input, NaN included.
+#[inline(always)]
+fn clamp(x: f32, lo: f32, hi: f32) -> f32 {
+    let x = if x < lo { lo } else { x };
+    if x > hi {
+        hi
+    } else {
+        x
+    }
+}
+
+/// Pixels of a block.
+const BLOCK_PIXELS: usize = (BLOCK * BLOCK) as usize;
+
+/// A fully covered 8x8 block at `(bx, by)` inside the tile: the barycentrics, depths, depth
+/// keys and early depth tests of its 64 pixels in one pass over the block (pixel-major
+/// arrays, so the loops vectorise), then the quads with live lanes are shaded. Every value is
+/// computed by the same operations as in [`shade_quad`] (lane 0 of each quad from the exact
+/// edge functions, the other lanes by the same steps), so the pixels are the same bits.
+#[inline(always)]
+fn shade_block<FS: FragmentShader, const M: u8>(
+    fs: &FS,
+    be: &BackEnd,
+    prim: &RasterPrim<FS::Varyings>,
+    tile: &mut TileTargets,
+    bx: i32,
+    by: i32,
+    stats: &mut RasterStats,
+) {
+    const W: usize = BLOCK as usize;
+    const ROW: usize = W / 2;
+    let e = &prim.edges;
+    let ab = e[0].at_pixel(bx, by);
+    let ca = e[2].at_pixel(bx, by);
+    // Lane 0 of every quad: the barycentrics from the exact edge functions. In f64 (which
+    // vectorises) when every value is an integer below 2^53, so exact, and rounded once to
+    // f32 like the i64 conversion; in i64 otherwise.
+    let mut lb0 = [0.0f32; BLOCK_PIXELS / 4];
+    let mut lc0 = [0.0f32; BLOCK_PIXELS / 4];
+    let reach = |v: i64, e: &crate::setup::Edge| {
+        v.unsigned_abs()
+            + (BLOCK as u64 * SUBPIXEL as u64) * (e.a.unsigned_abs() + e.b.unsigned_abs())
+    };
+    if reach(ca, &e[2]).max(reach(ab, &e[0])) < 1 << 52 {
+        let (ca_f, ab_f) = (ca as f64, ab as f64);
+        let step = |v: i64| (2 * SUBPIXEL * v) as f64;
+        let (bxs, bys, cxs, cys) = (step(e[2].a), step(e[2].b), step(e[0].a), step(e[0].b));
+        for q in 0..BLOCK_PIXELS / 4 {
+            let (i, j) = ((q % ROW) as f64, (q / ROW) as f64);
+            lb0[q] = (ca_f + i * bxs + j * bys) as f32 * prim.inv_area;
+            lc0[q] = (ab_f + i * cxs + j * cys) as f32 * prim.inv_area;
+        }
+    } else {
+        for q in 0..BLOCK_PIXELS / 4 {
+            let dx = 2 * (q % ROW) as i64 * SUBPIXEL;
+            let dy = 2 * (q / ROW) as i64 * SUBPIXEL;
+            lb0[q] = (ca + dx * e[2].a + dy * e[2].b) as f32 * prim.inv_area;
+            lc0[q] = (ab + dx * e[0].a + dy * e[0].b) as f32 * prim.inv_area;
+        }
+    }
+    // Every pixel (row-major in the block): lane 0 of its quad plus its lane's step.
+    let [sbx, sby] = prim.lb_step;
+    let [scx, scy] = prim.lc_step;
+    let sb = [0.0, sbx, sby, sbx + sby];
+    let sc = [0.0, scx, scy, scx + scy];
+    let [za, zb, zc] = prim.z;
+    let (dzb, dzc) = (zb - za, zc - za);
+    let (zmin, zmax) = (be.zmin, be.zmax);
+    let mut lb = [0.0f32; BLOCK_PIXELS];
+    let mut lc = [0.0f32; BLOCK_PIXELS];
+    let mut depth = [0.0f32; BLOCK_PIXELS];
+    for j in 0..W {
+        let q_row = (j / 2) * ROW;
+        let lane_row = 2 * (j & 1);
+        for i in 0..W {
+            let p = j * W + i;
+            let (q, l) = (q_row + i / 2, lane_row + (i & 1));
+            lb[p] = lb0[q] + sb[l];
+            lc[p] = lc0[q] + sc[l];
+            depth[p] = clamp(za + lb[p] * dzb + lc[p] * dzc, zmin, zmax);
+        }
+    }
+    let mut keys = [0u32; BLOCK_PIXELS];
+    if let (true, Some(dc)) = (M & DEPTH != 0, &be.depth) {
+        let f = dc.format;
+        for p in 0..BLOCK_PIXELS {
+            keys[p] = f.quantize(depth[p]);
+        }
+    }
+    stats.quads += BLOCK_PIXELS as u64 / 4;
+    stats.fragments_covered += BLOCK_PIXELS as u64;
+    let t = TILE_SIZE as usize;
+    let origin = ((by - tile.y0) as usize) * t + (bx - tile.x0) as usize;
+    // Live pixels, bit p = pixel p.
+    let mut live = u64::MAX;
+    if be.early && M & (DEPTH | STENCIL) != 0 {
+        if let (true, Some(dc), Some(d)) = (M & STENCIL == 0, &be.depth, tile.depth.as_deref_mut())
+        {
+            // Depth only: one comparison per pixel, the function chosen once per block; a
+            // shader that cannot discard also gets its depth written here.
+            let write = dc.write && !FS::MAY_DISCARD;
+            live = depth_block(dc.compare, d, origin, &keys, write);
+            stats.depth_failed += (BLOCK_PIXELS as u32 - live.count_ones()) as u64;
+        } else {
+            live = 0;
+            for q in 0..BLOCK_PIXELS / 4 {
+                let (qx, qy) = (bx + 2 * (q % ROW) as i32, by + 2 * (q / ROW) as i32);
+                let k = quad_lanes(&keys, q);
+                let m = early_tests::<M>(be, prim.front, tile, qx, qy, 0xF, &k, stats);
+                live |= spread(m, q);
+            }
+        }
+    }
+    let skip_depth_write = be.early && M & STENCIL == 0 && !FS::MAY_DISCARD;
+    for q in 0..BLOCK_PIXELS / 4 {
+        let m = gather(live, q);
+        if m != 0 {
+            let (qx, qy) = (bx + 2 * (q % ROW) as i32, by + 2 * (q / ROW) as i32);
+            let l_b = quad_lanes(&lb, q);
+            let l_c = quad_lanes(&lc, q);
+            let prep = QuadPrep {
+                lin: std::array::from_fn(|l| (l_b[l], l_c[l])),
+                depth: quad_lanes(&depth, q),
+                keys: quad_lanes(&keys, q),
+            };
+            let depth_written = skip_depth_write;
+            shade_lanes::<FS, M>(
+                fs,
+                be,
+                prim,
+                tile,
+                qx,
+                qy,
+                0xF,
+                m,
+                &prep,
+                depth_written,
+                stats,
+            );
+        }
+    }
+}
+
+/// Pixel index in a block of lane `l` of quad `q`.
+#[inline(always)]
+const fn block_pixel(q: usize, l: usize) -> usize {
+    let w = BLOCK as usize;
+    let (qx, qy) = (q % (w / 2), q / (w / 2));
+    (2 * qy + (l >> 1)) * w + 2 * qx + (l & 1)
+}
+
+/// The four lanes of quad `q` from a block's pixel-major array.
+#[inline(always)]
+fn quad_lanes<T: Copy>(a: &[T; BLOCK_PIXELS], q: usize) -> [T; 4] {
+    std::array::from_fn(|l| a[block_pixel(q, l)])
+}
+
+/// A quad's lane mask as the bits of its pixels in a block mask.
+#[inline(always)]
+fn spread(m: u8, q: usize) -> u64 {
+    let p = block_pixel(q, 0);
+    ((m & 3) as u64) << p | ((m >> 2) as u64) << (p + BLOCK as usize)
+}
+
+/// The lane mask of quad `q` in a block mask.
+#[inline(always)]
+fn gather(mask: u64, q: usize) -> u8 {
+    let p = block_pixel(q, 0);
+    ((mask >> p) & 3) as u8 | (((mask >> (p + BLOCK as usize)) & 3) as u8) << 2
+}
+
+/// The depth test of a block's pixels (row-major `keys`) against the tile's stored keys `d`
+/// (the block's first pixel at `origin`); with `write`, the passing keys are stored. Returns
+/// the passing pixels, bit p = pixel p.
+#[inline(always)]
+fn depth_block(
+    f: CompareFunction,
+    d: &mut [u32],
+    origin: usize,
+    keys: &[u32; BLOCK_PIXELS],
+    write: bool,
+) -> u64 {
+    #[inline(always)]
+    fn run(
+        d: &mut [u32],
+        origin: usize,
+        keys: &[u32; BLOCK_PIXELS],
+        write: bool,
+        pass: impl Fn(u32, u32) -> bool,
+    ) -> u64 {
+        const W: usize = BLOCK as usize;
+        let t = TILE_SIZE as usize;
+        let mut live = 0u64;
+        for j in 0..W {
+            let row: &mut [u32; W] = (&mut d[origin + j * t..origin + j * t + W])
+                .try_into()
+                .expect("a block row lies inside its tile");
+            let k: &[u32; W] = keys[j * W..j * W + W].try_into().expect("8 keys");
+            let mut bits = 0u64;
+            for i in 0..W {
+                let ok = pass(k[i], row[i]);
+                bits |= (ok as u64) << i;
+                if write {
+                    row[i] = if ok { k[i] } else { row[i] };
+                }
+            }
+            live |= bits << (j * W);
+        }
+        live
+    }
+    match f {
+        CompareFunction::Less => run(d, origin, keys, write, |n, s| n < s),
+        CompareFunction::LessEqual => run(d, origin, keys, write, |n, s| n <= s),
+        CompareFunction::Greater => run(d, origin, keys, write, |n, s| n > s),
+        CompareFunction::GreaterEqual => run(d, origin, keys, write, |n, s| n >= s),
+        f => run(d, origin, keys, write, |n, s| f.test(n, s)),
+    }
+}
+
+/// Interpolates the varyings of a quad, shades its `live` lanes and merges what survives
+/// (`depth_written`: the early test has already stored the lanes' depths).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn shade_lanes<FS: FragmentShader, const M: u8>(
+    fs: &FS,
+    be: &BackEnd,
+    prim: &RasterPrim<FS::Varyings>,
+    tile: &mut TileTargets,
+    qx: i32,
+    qy: i32,
+    coverage: u8,
+    live: u8,
+    prep: &QuadPrep,
+    depth_written: bool,
+    stats: &mut RasterStats,
+) {
+    let QuadPrep { lin, depth, keys } = *prep;
+    let base = ((qy - tile.y0) as usize) * TILE_SIZE as usize + (qx - tile.x0) as usize;
+    let lane_index = |l: usize| base + (l >> 1) * TILE_SIZE as usize + (l & 1);
 
     let mut quad = Quad {
         varyings: [FS::Varyings::default(); 4],
@@ -330,14 +618,15 @@ fn shade_quad<FS: FragmentShader, const M: u8>(
         }
     }
 
+    stats.fragments_shaded += live.count_ones() as u64;
+    let (mut discarded, mut written) = (0u64, 0u64);
     for (l, &lane_key) in keys.iter().enumerate() {
         if live & (1 << l) == 0 {
             continue;
         }
-        stats.fragments_shaded += 1;
         let frag = Fragment::new(&quad, l);
         let Some(out) = fs.shade(&frag) else {
-            stats.fragments_discarded += 1;
+            discarded += 1;
             continue;
         };
         let idx = lane_index(l);
@@ -365,14 +654,14 @@ fn shade_quad<FS: FragmentShader, const M: u8>(
                 s[idx] = stencil_write(st, face.pass_op, s[idx]);
             }
         }
-        if M & DEPTH != 0 {
+        if M & DEPTH != 0 && !depth_written {
             if let (Some(dc), Some(d)) = (&be.depth, tile.depth.as_deref_mut()) {
                 if dc.write {
                     d[idx] = key;
                 }
             }
         }
-        stats.fragments_written += 1;
+        written += 1;
         if M & FAST_RGBA8 != 0 {
             tile.colors[0][idx * 4..idx * 4 + 4].copy_from_slice(&unorm8x4(out.color(0)));
             continue;
@@ -384,7 +673,14 @@ fn shade_quad<FS: FragmentShader, const M: u8>(
                 let dst = Vec4::new(px[0] as f32, px[1] as f32, px[2] as f32, px[3] as f32)
                     * (1.0 / 255.0);
                 let src = out.color(0).clamp(Vec4::ZERO, Vec4::ONE);
-                px.copy_from_slice(&unorm8x4(blend(b, src, dst, tc.constant)));
+                let r = if be.alpha_over {
+                    // blend() with SrcAlpha / OneMinusSrcAlpha / Add on both: the same
+                    // operations, without the lookups.
+                    src * Vec4::splat(src.w) + dst * Vec4::splat(1.0 - src.w)
+                } else {
+                    blend(b, src, dst, tc.constant)
+                };
+                px.copy_from_slice(&unorm8x4(r));
             }
             continue;
         }
@@ -416,6 +712,8 @@ fn shade_quad<FS: FragmentShader, const M: u8>(
             tc.format.encode(result, px);
         }
     }
+    stats.fragments_discarded += discarded;
+    stats.fragments_written += written;
 }
 
 /// Stencil and depth tests of one lane (`key` is the quantized depth). Failing ops (stencil fail, depth fail) are applied

@@ -257,7 +257,9 @@ pub fn unorm8x4(c: Vec4) -> [u8; 4] {
     // NaN and negatives compare false: 0, as in the scalar rule.
     let x = Vec4::select(c.cmpgt(Vec4::ZERO), c.min(Vec4::ONE), Vec4::ZERO);
     let bits: [u32; 4] = bytemuck::cast(x * 255.0 + Vec4::splat(8_388_608.0));
-    [bits[0] as u8, bits[1] as u8, bits[2] as u8, bits[3] as u8]
+    // Packed as one word: compiles to a shuffle instead of four extractions.
+    let word = (bits[0] & 0xFF) | (bits[1] & 0xFF) << 8 | (bits[2] & 0xFF) << 16 | bits[3] << 24;
+    word.to_le_bytes()
 }
 
 /// The sRGB electro-optical transfer function: encoded [0, 1] to linear.

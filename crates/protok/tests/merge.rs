@@ -899,3 +899,119 @@ fn depth_bias_constant_slope_and_clamp() {
         );
     }
 }
+
+/// The interpolated attribute, declared never to discard (the back end then tests and
+/// writes depth for a whole 8x8 block before shading).
+struct InterpNoDiscard;
+impl FragmentShader for InterpNoDiscard {
+    type Varyings = Vec4;
+    type Output = Vec4;
+    const MAY_DISCARD: bool = false;
+    fn shade(&self, f: &Fragment<Vec4>) -> Option<Vec4> {
+        Some(*f.varyings())
+    }
+}
+
+/// Large triangles at varying w (perspective) and depth, overlapping, half transparent: their
+/// 8x8 blocks are mostly fully covered.
+fn block_scene(rng: &mut Rng) -> Vec<Vert> {
+    let mut v = Vec::new();
+    for _ in 0..6 {
+        for _ in 0..3 {
+            let w = rng.range(0.5, 3.0);
+            v.push(Vert {
+                pos: Vec4::new(
+                    rng.range(-1.6, 1.6) * w,
+                    rng.range(-1.6, 1.6) * w,
+                    rng.range(0.0, 1.0) * w,
+                    w,
+                ),
+                attr: Vec4::new(rng.f32(), rng.f32(), rng.f32(), rng.range(0.2, 0.9)),
+            });
+        }
+    }
+    v
+}
+
+/// Renders the scene into fresh targets; with `strips`, as vertical scissor strips 3 pixels
+/// wide, so that no 8x8 block is inside the rectangle a primitive is rasterized in and every
+/// pixel goes through the per-quad path.
+fn render_blocks(
+    verts: &[Vert],
+    p: &Pipeline,
+    format: DepthFormat,
+    no_discard: bool,
+    strips: bool,
+) -> (Vec<u8>, Vec<f32>, u64) {
+    let (w, h) = (160u32, 120u32);
+    let mut ct = ColorTarget::new(w, h, ColorFormat::Rgba8Unorm).unwrap();
+    let mut ds = DepthStencilTarget::new(w, h, format).unwrap();
+    ct.clear(Vec4::new(0.1, 0.2, 0.3, 1.0));
+    ds.clear_depth(1.0);
+    let rects: Vec<Option<Rect>> = if strips {
+        (0..w)
+            .step_by(3)
+            .map(|x| {
+                Some(Rect {
+                    x,
+                    y: 0,
+                    width: 3.min(w - x),
+                    height: h,
+                })
+            })
+            .collect()
+    } else {
+        vec![None]
+    };
+    let mut written = 0;
+    for r in rects {
+        let mut q = p.clone();
+        q.scissor = r;
+        let mut t = RenderTargets::new().color(&mut ct).depth(&mut ds);
+        let draw = Draw::new(verts);
+        let st = if no_discard {
+            device().draw(&mut t, &q, &Pass, &InterpNoDiscard, &draw)
+        } else {
+            device().draw(&mut t, &q, &Pass, &Interp, &draw)
+        };
+        written += st.unwrap().raster.fragments_written;
+    }
+    (ct.read_rgba8(), ds.read_depth(), written)
+}
+
+#[test]
+fn fully_covered_blocks_give_the_bits_of_the_per_quad_path() {
+    let mut rng = Rng::new(7);
+    for case in 0..4 {
+        let verts = block_scene(&mut rng);
+        for blend in [None, Some(BlendState::ALPHA), Some(BlendState::ADDITIVE)] {
+            for format in [DepthFormat::D24UnormS8Uint, DepthFormat::D32Float] {
+                for no_discard in [false, true] {
+                    let mut p = Pipeline::default();
+                    p.depth_stencil = DepthStencilState::LESS_WRITE;
+                    p.targets[0].blend = blend;
+                    let whole = render_blocks(&verts, &p, format, no_discard, false);
+                    let strips = render_blocks(&verts, &p, format, no_discard, true);
+                    assert!(whole.2 > 2_000, "case {case}: the scene covers much of the target");
+                    assert_eq!(
+                        whole.2, strips.2,
+                        "case {case} {blend:?} {format:?}: fragments written"
+                    );
+                    assert!(
+                        whole.0 == strips.0,
+                        "case {case} {blend:?} {format:?} {no_discard}: colours"
+                    );
+                    let same_depth = whole
+                        .1
+                        .iter()
+                        .zip(&strips.1)
+                        .all(|(a, b)| a.to_bits() == b.to_bits());
+                    assert!(
+                        same_depth,
+                        "case {case} {blend:?} {format:?} {no_discard}: depths"
+                    );
+                }
+            }
+        }
+    }
+}

@@ -992,7 +992,10 @@ fn fully_covered_blocks_give_the_bits_of_the_per_quad_path() {
                     p.targets[0].blend = blend;
                     let whole = render_blocks(&verts, &p, format, no_discard, false);
                     let strips = render_blocks(&verts, &p, format, no_discard, true);
-                    assert!(whole.2 > 2_000, "case {case}: the scene covers much of the target");
+                    assert!(
+                        whole.2 > 2_000,
+                        "case {case}: the scene covers much of the target"
+                    );
                     assert_eq!(
                         whole.2, strips.2,
                         "case {case} {blend:?} {format:?}: fragments written"

@@ -192,7 +192,7 @@ impl Sampler {
 
     /// λ for the derivatives of (u, v) along screen x and y, in a level-0 texture of
     /// `size` texels (bias and clamps applied).
-    #[inline]
+    #[inline(always)]
     pub fn lod(&self, size: (u32, u32), ddx: Vec2, ddy: Vec2) -> f32 {
         let s = Vec2::new(size.0 as f32, size.1 as f32);
         let rho2 = (ddx * s).length_squared().max((ddy * s).length_squared());
@@ -226,40 +226,58 @@ impl Sampler {
     /// shader with the quad's derivatives). With `max_anisotropy > 1` the footprint's long
     /// axis is covered by up to that many probes at the LOD of its short axis
     /// (EXT_texture_filter_anisotropic: N = min(ceil(Pmax / Pmin), max), λ = log2(Pmax / N)).
-    #[inline]
+    // Inlined into the fragment stage (the common, isotropic path); the anisotropic probes
+    // are a call of their own.
+    #[inline(always)]
     pub fn sample_grad(&self, tex: &impl TexelSource, uv: Vec2, ddx: Vec2, ddy: Vec2) -> Vec4 {
         if self.max_anisotropy > 1.0 {
-            let size = tex.level_size(0);
-            let s = Vec2::new(size.0 as f32, size.1 as f32);
-            let (px, py) = ((ddx * s).length(), (ddy * s).length());
-            let (pmax, pmin, axis) = if px >= py {
-                (px, py, ddx)
-            } else {
-                (py, px, ddy)
-            };
-            if pmax > pmin && pmax.is_finite() {
-                // A degenerate footprint (pmin = 0) has an infinite ratio: the most probes.
-                let ratio = if pmin > 0.0 {
-                    pmax / pmin
-                } else {
-                    f32::INFINITY
-                };
-                let n = ratio.min(self.max_anisotropy.min(16.0));
-                let n = n as u32 + (n.fract() > 0.0) as u32; // ceil
-                if n > 1 {
-                    let lambda = ((pmax / n as f32).log2() + self.lod_bias)
-                        .clamp(self.min_lod, self.max_lod);
-                    let mut acc = Vec4::ZERO;
-                    for i in 0..n {
-                        let t = (i as f32 + 0.5) / n as f32 - 0.5;
-                        acc += self.sample_level(tex, uv + axis * t, lambda);
-                    }
-                    return acc / n as f32;
-                }
+            if let Some(c) = self.sample_anisotropic(tex, uv, ddx, ddy) {
+                return c;
             }
         }
         let lambda = self.lod(tex.level_size(0), ddx, ddy);
         self.sample_level(tex, uv, lambda)
+    }
+
+    /// The anisotropic probes of [`sample_grad`](Self::sample_grad), `None` where the
+    /// footprint needs one probe only.
+    #[inline(never)]
+    fn sample_anisotropic(
+        &self,
+        tex: &impl TexelSource,
+        uv: Vec2,
+        ddx: Vec2,
+        ddy: Vec2,
+    ) -> Option<Vec4> {
+        let size = tex.level_size(0);
+        let s = Vec2::new(size.0 as f32, size.1 as f32);
+        let (px, py) = ((ddx * s).length(), (ddy * s).length());
+        let (pmax, pmin, axis) = if px >= py {
+            (px, py, ddx)
+        } else {
+            (py, px, ddy)
+        };
+        if pmax > pmin && pmax.is_finite() {
+            // A degenerate footprint (pmin = 0) has an infinite ratio: the most probes.
+            let ratio = if pmin > 0.0 {
+                pmax / pmin
+            } else {
+                f32::INFINITY
+            };
+            let n = ratio.min(self.max_anisotropy.min(16.0));
+            let n = n as u32 + (n.fract() > 0.0) as u32; // ceil
+            if n > 1 {
+                let lambda =
+                    ((pmax / n as f32).log2() + self.lod_bias).clamp(self.min_lod, self.max_lod);
+                let mut acc = Vec4::ZERO;
+                for i in 0..n {
+                    let t = (i as f32 + 0.5) / n as f32 - 0.5;
+                    acc += self.sample_level(tex, uv + axis * t, lambda);
+                }
+                return Some(acc / n as f32);
+            }
+        }
+        None
     }
 
     /// Samples layer `layer` (rounded to the nearest, clamped) of a 2D array.
@@ -324,13 +342,29 @@ impl Sampler {
         tex: &impl TexelSource,
         filter: impl Fn(u32, Filter) -> Vec4,
     ) -> Vec4 {
+        let (level, f, next) = self.pick_levels(lambda, tex);
+        let a = filter(level, f);
+        match next {
+            Some((d, t)) => a + (filter(d, f) - a) * t,
+            None => a,
+        }
+    }
+
+    /// The level and filter λ selects, and for linear mipmapping between two levels the
+    /// second level and its weight.
+    #[inline(always)]
+    fn pick_levels(
+        &self,
+        lambda: f32,
+        tex: &impl TexelSource,
+    ) -> (u32, Filter, Option<(u32, f32)>) {
         let lambda = if lambda.is_nan() { 0.0 } else { lambda };
         if lambda <= 0.0 {
-            return filter(0, self.mag_filter);
+            return (0, self.mag_filter, None);
         }
         let q = tex.levels() - 1;
         match self.mip_filter {
-            MipFilter::None => filter(0, self.min_filter),
+            MipFilter::None => (0, self.min_filter, None),
             MipFilter::Nearest => {
                 let d = if lambda <= 0.5 {
                     0
@@ -339,17 +373,14 @@ impl Sampler {
                     let c = x as u32 + (fract(x) > 0.0) as u32;
                     (c - 1).min(q)
                 };
-                filter(d, self.min_filter)
+                (d, self.min_filter, None)
             }
             MipFilter::Linear => {
                 if lambda >= q as f32 {
-                    return filter(q, self.min_filter);
+                    return (q, self.min_filter, None);
                 }
                 let d1 = lambda as u32;
-                let f = lambda - d1 as f32;
-                let a = filter(d1, self.min_filter);
-                let b = filter(d1 + 1, self.min_filter);
-                a + (b - a) * f
+                (d1, self.min_filter, Some((d1 + 1, lambda - d1 as f32)))
             }
         }
     }
@@ -359,7 +390,13 @@ impl Sampler {
     /// `floor(λ) + 1` by `fract(λ)` (linear).
     #[inline(always)]
     pub fn sample_level(&self, tex: &impl TexelSource, uv: Vec2, lambda: f32) -> Vec4 {
-        self.with_levels(lambda, tex, |level, f| self.filter_2d(tex, level, uv, 0, f))
+        // Not through `with_levels`: two direct calls, so both levels' filtering is inlined.
+        let (level, f, next) = self.pick_levels(lambda, tex);
+        let a = self.filter_2d(tex, level, uv, 0, f);
+        match next {
+            Some((d, t)) => a + (self.filter_2d(tex, d, uv, 0, f) - a) * t,
+            None => a,
+        }
     }
 
     /// Nearest or bilinear filtering within level `level`, layer 0.
@@ -494,7 +531,7 @@ impl Sampler {
     /// which `z_ref OP stored` holds, weighted bilinearly with `Filter::Linear` (the hardware
     /// 2x2 PCF) or from the single nearest texel. Level 0 only. Without a compare function the
     /// comparison is `LessEqual`.
-    #[inline]
+    #[inline(always)]
     pub fn sample_compare(&self, tex: &impl TexelSource, uv: Vec2, z_ref: f32) -> f32 {
         let op = self.compare.unwrap_or(CompareFunction::LessEqual);
         let (w, h) = tex.level_size(0);

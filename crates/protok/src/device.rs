@@ -944,7 +944,7 @@ fn run_tile<FS: FragmentShader, const M: u8>(
     }
     #[cfg(target_arch = "x86_64")]
     {
-        #[target_feature(enable = "avx2,fma,bmi1,bmi2")]
+        #[target_feature(enable = "avx2,fma,bmi1,bmi2,popcnt,lzcnt")]
         fn wide<FS: FragmentShader, const M: u8>(
             fs: &FS,
             be: &BackEnd,

@@ -122,8 +122,18 @@ impl ColorTarget {
         let bpp = self.format.bytes_per_pixel();
         let mut px = [0u8; 16];
         self.format.encode(color, &mut px[..bpp]);
-        for chunk in self.data.chunks_exact_mut(bpp) {
-            chunk.copy_from_slice(&px[..bpp]);
+        // One pixel, then the filled prefix copied onto the rest, doubling: a few large
+        // copies instead of one small copy per pixel.
+        let n = self.data.len();
+        if n == 0 {
+            return;
+        }
+        self.data[..bpp].copy_from_slice(&px[..bpp]);
+        let mut filled = bpp;
+        while filled < n {
+            let len = filled.min(n - filled);
+            self.data.copy_within(..len, filled);
+            filled += len;
         }
     }
 

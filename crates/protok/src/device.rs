@@ -955,9 +955,15 @@ fn run_tile<FS: FragmentShader, const M: u8>(
         ) {
             body::<FS, M>(fs, be, chunks, t, tile, st)
         }
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: the CPU has the features `wide` is compiled for (checked just above).
+        use std::arch::is_x86_feature_detected as has;
+        let wide_cpu = has!("avx2")
+            && has!("fma")
+            && has!("bmi1")
+            && has!("bmi2")
+            && has!("popcnt")
+            && has!("lzcnt");
+        if wide_cpu {
+            // SAFETY: the CPU has every feature `wide` is compiled for (checked just above).
             unsafe { wide::<FS, M>(fs, be, chunks, t, tile, st) };
             return;
         }

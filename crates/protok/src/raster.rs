@@ -367,8 +367,9 @@ fn shade_block<FS: FragmentShader, const M: u8>(
     let mut lb0 = [0.0f32; BLOCK_PIXELS / 4];
     let mut lc0 = [0.0f32; BLOCK_PIXELS / 4];
     let reach = |v: i64, e: &crate::setup::Edge| {
+        let span = e.a.unsigned_abs().saturating_add(e.b.unsigned_abs());
         v.unsigned_abs()
-            + (BLOCK as u64 * SUBPIXEL as u64) * (e.a.unsigned_abs() + e.b.unsigned_abs())
+            .saturating_add((BLOCK as u64 * SUBPIXEL as u64).saturating_mul(span))
     };
     if reach(ca, &e[2]).max(reach(ab, &e[0])) < 1 << 52 {
         let (ca_f, ab_f) = (ca as f64, ab as f64);
@@ -422,6 +423,7 @@ fn shade_block<FS: FragmentShader, const M: u8>(
     let origin = ((by - tile.y0) as usize) * t + (bx - tile.x0) as usize;
     // Live pixels, bit p = pixel p.
     let mut live = u64::MAX;
+    let mut depth_written = false;
     if be.early && M & (DEPTH | STENCIL) != 0 {
         if let (true, Some(dc), Some(d)) = (M & STENCIL == 0, &be.depth, tile.depth.as_deref_mut())
         {
@@ -429,6 +431,7 @@ fn shade_block<FS: FragmentShader, const M: u8>(
             // shader that cannot discard also gets its depth written here.
             let write = dc.write && !FS::MAY_DISCARD;
             live = depth_block(dc.compare, d, origin, &keys, write);
+            depth_written = write;
             stats.depth_failed += (BLOCK_PIXELS as u32 - live.count_ones()) as u64;
         } else {
             live = 0;
@@ -440,7 +443,6 @@ fn shade_block<FS: FragmentShader, const M: u8>(
             }
         }
     }
-    let skip_depth_write = be.early && M & STENCIL == 0 && !FS::MAY_DISCARD;
     for q in 0..BLOCK_PIXELS / 4 {
         let m = gather(live, q);
         if m != 0 {
@@ -452,7 +454,6 @@ fn shade_block<FS: FragmentShader, const M: u8>(
                 depth: quad_lanes(&depth, q),
                 keys: quad_lanes(&keys, q),
             };
-            let depth_written = skip_depth_write;
             shade_lanes::<FS, M>(
                 fs,
                 be,

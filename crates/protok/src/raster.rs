@@ -273,6 +273,7 @@ fn lane_index(tile: &TileTargets, qx: i32, qy: i32, l: usize) -> usize {
 }
 
 /// The early stencil and depth tests of the lanes in `coverage`: the lanes that stay live.
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn early_tests<const M: u8>(
     be: &BackEnd,

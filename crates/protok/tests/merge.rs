@@ -965,7 +965,7 @@ fn render_blocks(
     };
     let mut written = 0;
     for r in rects {
-        let mut q = p.clone();
+        let mut q = *p;
         q.scissor = r;
         let mut t = RenderTargets::new().color(&mut ct).depth(&mut ds);
         let draw = Draw::new(verts);

@@ -243,18 +243,14 @@ struct QuadPrep {
 /// depths, and the depth keys quantized once for the test and the write.
 #[inline(always)]
 fn prepare<V, const M: u8>(be: &BackEnd, prim: &RasterPrim<V>, e_ab0: i64, e_ca0: i64) -> QuadPrep {
-    let [za, zb, zc] = prim.z;
     let mut lin = [(0.0f32, 0.0f32); 4];
     let mut depth = [0.0f32; 4];
-    let lb0 = e_ca0 as f32 * prim.inv_area;
-    let lc0 = e_ab0 as f32 * prim.inv_area;
-    let [bx, by] = prim.lb_step;
-    let [cx, cy] = prim.lc_step;
-    let steps = [(0.0, 0.0), (bx, cx), (by, cy), (bx + by, cx + cy)];
+    let (lb0, lc0) = lane0(prim, e_ab0, e_ca0);
+    let (sb, sc) = lane_steps(prim);
     for l in 0..4 {
-        let (lb, lc) = (lb0 + steps[l].0, lc0 + steps[l].1);
+        let (lb, lc) = (lb0 + sb[l], lc0 + sc[l]);
         lin[l] = (lb, lc);
-        depth[l] = (za + lb * (zb - za) + lc * (zc - za)).clamp(be.zmin, be.zmax);
+        depth[l] = window_depth(be, prim, lb, lc);
     }
     let mut keys = [0u32; 4];
     if let (true, Some(dc)) = (M & DEPTH != 0, &be.depth) {
@@ -263,6 +259,27 @@ fn prepare<V, const M: u8>(be: &BackEnd, prim: &RasterPrim<V>, e_ab0: i64, e_ca0
         }
     }
     QuadPrep { lin, depth, keys }
+}
+
+/// Barycentrics (b, c) of a quad's lane 0 from the exact edge functions there.
+#[inline(always)]
+fn lane0<V>(prim: &RasterPrim<V>, e_ab0: i64, e_ca0: i64) -> (f32, f32) {
+    (e_ca0 as f32 * prim.inv_area, e_ab0 as f32 * prim.inv_area)
+}
+
+/// What lanes 0..4 of a quad add to lane 0's barycentrics b and c.
+#[inline(always)]
+fn lane_steps<V>(prim: &RasterPrim<V>) -> ([f32; 4], [f32; 4]) {
+    let [bx, by] = prim.lb_step;
+    let [cx, cy] = prim.lc_step;
+    ([0.0, bx, by, bx + by], [0.0, cx, cy, cx + cy])
+}
+
+/// Window depth at barycentrics (b, c), clamped to the viewport's depth range.
+#[inline(always)]
+fn window_depth<V>(be: &BackEnd, prim: &RasterPrim<V>, lb: f32, lc: f32) -> f32 {
+    let [za, zb, zc] = prim.z;
+    clamp(za + lb * (zb - za) + lc * (zc - za), be.zmin, be.zmax)
 }
 
 /// Index in the tile of lane `l` of the quad at `(qx, qy)`.
@@ -385,18 +402,12 @@ fn shade_block<FS: FragmentShader, const M: u8>(
         for q in 0..BLOCK_PIXELS / 4 {
             let dx = 2 * (q % ROW) as i64 * SUBPIXEL;
             let dy = 2 * (q / ROW) as i64 * SUBPIXEL;
-            lb0[q] = (ca + dx * e[2].a + dy * e[2].b) as f32 * prim.inv_area;
-            lc0[q] = (ab + dx * e[0].a + dy * e[0].b) as f32 * prim.inv_area;
+            let e_ab0 = ab + dx * e[0].a + dy * e[0].b;
+            (lb0[q], lc0[q]) = lane0(prim, e_ab0, ca + dx * e[2].a + dy * e[2].b);
         }
     }
     // Every pixel (row-major in the block): lane 0 of its quad plus its lane's step.
-    let [sbx, sby] = prim.lb_step;
-    let [scx, scy] = prim.lc_step;
-    let sb = [0.0, sbx, sby, sbx + sby];
-    let sc = [0.0, scx, scy, scx + scy];
-    let [za, zb, zc] = prim.z;
-    let (dzb, dzc) = (zb - za, zc - za);
-    let (zmin, zmax) = (be.zmin, be.zmax);
+    let (sb, sc) = lane_steps(prim);
     let mut lb = [0.0f32; BLOCK_PIXELS];
     let mut lc = [0.0f32; BLOCK_PIXELS];
     let mut depth = [0.0f32; BLOCK_PIXELS];
@@ -408,7 +419,7 @@ fn shade_block<FS: FragmentShader, const M: u8>(
             let (q, l) = (q_row + i / 2, lane_row + (i & 1));
             lb[p] = lb0[q] + sb[l];
             lc[p] = lc0[q] + sc[l];
-            depth[p] = clamp(za + lb[p] * dzb + lc[p] * dzc, zmin, zmax);
+            depth[p] = window_depth(be, prim, lb[p], lc[p]);
         }
     }
     let mut keys = [0u32; BLOCK_PIXELS];
@@ -422,6 +433,7 @@ fn shade_block<FS: FragmentShader, const M: u8>(
     stats.fragments_covered += BLOCK_PIXELS as u64;
     let t = TILE_SIZE as usize;
     let origin = ((by - tile.y0) as usize) * t + (bx - tile.x0) as usize;
+    let quad_at = |q: usize| (bx + 2 * (q % ROW) as i32, by + 2 * (q / ROW) as i32);
     // Live pixels, bit p = pixel p.
     let mut live = u64::MAX;
     let mut depth_written = false;
@@ -437,7 +449,7 @@ fn shade_block<FS: FragmentShader, const M: u8>(
         } else {
             live = 0;
             for q in 0..BLOCK_PIXELS / 4 {
-                let (qx, qy) = (bx + 2 * (q % ROW) as i32, by + 2 * (q / ROW) as i32);
+                let (qx, qy) = quad_at(q);
                 let k = quad_lanes(&keys, q);
                 let m = early_tests::<M>(be, prim.front, tile, qx, qy, 0xF, &k, stats);
                 live |= spread(m, q);
@@ -447,7 +459,7 @@ fn shade_block<FS: FragmentShader, const M: u8>(
     for q in 0..BLOCK_PIXELS / 4 {
         let m = gather(live, q);
         if m != 0 {
-            let (qx, qy) = (bx + 2 * (q % ROW) as i32, by + 2 * (q / ROW) as i32);
+            let (qx, qy) = quad_at(q);
             let l_b = quad_lanes(&lb, q);
             let l_c = quad_lanes(&lc, q);
             let prep = QuadPrep {
@@ -566,8 +578,6 @@ fn shade_lanes<FS: FragmentShader, const M: u8>(
     stats: &mut RasterStats,
 ) {
     let QuadPrep { lin, depth, keys } = *prep;
-    let base = ((qy - tile.y0) as usize) * TILE_SIZE as usize + (qx - tile.x0) as usize;
-    let lane_index = |l: usize| base + (l >> 1) * TILE_SIZE as usize + (l & 1);
 
     let mut quad = Quad {
         varyings: [FS::Varyings::default(); 4],
@@ -631,7 +641,7 @@ fn shade_lanes<FS: FragmentShader, const M: u8>(
             discarded += 1;
             continue;
         };
-        let idx = lane_index(l);
+        let idx = lane_index(tile, qx, qy, l);
         let key = match out.depth() {
             Some(d) if FS::WRITES_DEPTH => {
                 let z = if d.is_nan() {

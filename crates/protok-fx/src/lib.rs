@@ -42,6 +42,7 @@ pub mod param;
 pub mod programs;
 pub mod registry;
 pub mod run;
+pub mod texturing;
 pub mod variants;
 
 pub use effect::{

@@ -189,6 +189,105 @@ impl Mesh {
             .collect();
     }
 
+    /// Recomputes per-vertex tangents with MikkTSpace (Mikkelsen's algorithm, as Blender,
+    /// glTF and most baking tools use it, through the `mikktspace` crate), so normal maps
+    /// baked by those tools decode without seams. The convention is the same as
+    /// [`compute_tangents`](Self::compute_tangents)': `T` along increasing `u`, handedness
+    /// `w` (+1 or -1) with the bitangent `B = w * cross(N, T)` along increasing `v`.
+    ///
+    /// MikkTSpace computes a tangent per triangle corner. Where the corners that share a
+    /// vertex get different tangents (uv seams, mirrored uvs, hard edges in uv space), the
+    /// vertex is split: a copy with every attribute of the original is appended for each
+    /// further tangent, and those corners' indices point to it. A mesh whose corners agree
+    /// keeps its vertices and indices as they are.
+    ///
+    /// Normals are computed first when missing. Fails, leaving the mesh unchanged, when it
+    /// does not [`validate`](Self::validate), has no uvs, or MikkTSpace rejects it.
+    pub fn compute_tangents_mikktspace(&mut self) -> Result<(), String> {
+        self.validate()?;
+        let n = self.positions.len();
+        if self.uvs.len() != n {
+            return Err(format!(
+                "MikkTSpace tangents need one uv a vertex: {} uvs for {n} positions",
+                self.uvs.len()
+            ));
+        }
+        if self.normals.len() != n {
+            self.compute_normals();
+        }
+        if self.indices.is_empty() {
+            self.tangents = self
+                .normals
+                .iter()
+                .map(|nrm| nrm.any_orthonormal_vector().extend(1.0))
+                .collect();
+            return Ok(());
+        }
+        let mut geometry = MikkGeometry {
+            mesh: self,
+            corners: vec![Vec4::ZERO; self.indices.len()],
+        };
+        if !mikktspace::generate_tangents(&mut geometry) {
+            return Err("MikkTSpace could not build a tangent space for the mesh".into());
+        }
+        let corners = geometry.corners;
+        // Corners agree when their handedness is equal and their tangents within ~0.8 degree.
+        let same = |a: Vec4, b: Vec4| a.w == b.w && a.truncate().dot(b.truncate()) > 0.9999;
+        let mut tangents: Vec<Option<Vec4>> = vec![None; n];
+        let mut copies: Vec<(usize, Vec4)> = Vec::new();
+        let mut copies_of: std::collections::HashMap<usize, Vec<u32>> = Default::default();
+        let mut indices = self.indices.clone();
+        for (k, &c) in corners.iter().enumerate() {
+            let i = indices[k] as usize;
+            let nrm = self.normals[i].normalize_or(Vec3::Y);
+            let d = c.truncate() - nrm * nrm.dot(c.truncate());
+            let t = d
+                .try_normalize()
+                .unwrap_or_else(|| nrm.any_orthonormal_vector())
+                .extend(if c.w < 0.0 { -1.0 } else { 1.0 });
+            match tangents[i] {
+                None => tangents[i] = Some(t),
+                Some(s) if same(s, t) => {}
+                Some(_) => {
+                    let list = copies_of.entry(i).or_default();
+                    let found = list
+                        .iter()
+                        .copied()
+                        .find(|&j| same(copies[j as usize - n].1, t));
+                    let j = match found {
+                        Some(j) => j,
+                        None => {
+                            let j = (n + copies.len()) as u32;
+                            copies.push((i, t));
+                            list.push(j);
+                            j
+                        }
+                    };
+                    indices[k] = j;
+                }
+            }
+        }
+        fn append<T: Copy>(v: &mut Vec<T>, n: usize, copies: &[(usize, Vec4)]) {
+            if v.len() == n {
+                v.extend(copies.iter().map(|&(i, _)| v[i]).collect::<Vec<T>>());
+            }
+        }
+        let mut out: Vec<Vec4> = tangents
+            .iter()
+            .zip(&self.normals)
+            .map(|(t, nrm)| t.unwrap_or_else(|| nrm.any_orthonormal_vector().extend(1.0)))
+            .collect();
+        out.extend(copies.iter().map(|&(_, t)| t));
+        append(&mut self.positions, n, &copies);
+        append(&mut self.normals, n, &copies);
+        append(&mut self.uvs, n, &copies);
+        append(&mut self.uvs1, n, &copies);
+        append(&mut self.colors, n, &copies);
+        self.tangents = out;
+        self.indices = indices;
+        Ok(())
+    }
+
     /// Reverses the winding of every triangle (turns the mesh inside out for culling).
     pub fn flip_winding(&mut self) {
         for t in self.indices.chunks_exact_mut(3) {
@@ -291,6 +390,43 @@ impl Mesh {
     }
 }
 
+/// A mesh as the `mikktspace` crate reads it (triangles, one corner at a time), with the
+/// tangent it writes for each corner.
+struct MikkGeometry<'a> {
+    mesh: &'a Mesh,
+    corners: Vec<Vec4>,
+}
+
+impl MikkGeometry<'_> {
+    #[inline]
+    fn vertex(&self, face: usize, vert: usize) -> usize {
+        self.mesh.indices[face * 3 + vert] as usize
+    }
+}
+
+impl mikktspace::Geometry for MikkGeometry<'_> {
+    fn num_faces(&self) -> usize {
+        self.mesh.indices.len() / 3
+    }
+    fn num_vertices_of_face(&self, _face: usize) -> usize {
+        3
+    }
+    fn position(&self, face: usize, vert: usize) -> [f32; 3] {
+        self.mesh.positions[self.vertex(face, vert)].to_array()
+    }
+    fn normal(&self, face: usize, vert: usize) -> [f32; 3] {
+        self.mesh.normals[self.vertex(face, vert)].to_array()
+    }
+    fn tex_coord(&self, face: usize, vert: usize) -> [f32; 2] {
+        self.mesh.uvs[self.vertex(face, vert)].to_array()
+    }
+    fn set_tangent_encoded(&mut self, tangent: [f32; 4], face: usize, vert: usize) {
+        if let Some(c) = self.corners.get_mut(face * 3 + vert) {
+            *c = Vec4::from_array(tangent);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -326,6 +462,37 @@ mod tests {
             assert_eq!(t.w, -1.0);
         }
         m.validate().unwrap();
+    }
+
+    #[test]
+    fn mikktspace_tangents_of_a_quad_match_lengyel_and_split_mirrored_uvs() {
+        let mut lengyel = quad();
+        lengyel.compute_tangents();
+        let mut mikk = quad();
+        mikk.compute_tangents_mikktspace().unwrap();
+        assert_eq!(mikk.vertex_count(), 4);
+        for (a, b) in mikk.tangents.iter().zip(&lengyel.tangents) {
+            assert!((*a - *b).length() < 1e-5, "{a} vs {b}");
+        }
+        // Fold the second triangle's uvs over its first edge (vertex 3's u from 0 to 2):
+        // it is then mirrored in uv space, so the vertices both triangles share (0 and 2,
+        // same position, normal and uv) need the other handedness there and are split.
+        let mut mirrored = quad();
+        mirrored.uvs[3] = Vec2::new(2.0, 0.0);
+        mirrored.compute_tangents_mikktspace().unwrap();
+        mirrored.validate().unwrap();
+        assert_eq!(mirrored.vertex_count(), 6);
+        let w: Vec<f32> = mirrored
+            .triangles()
+            .flatten()
+            .map(|i| mirrored.tangents[i as usize].w)
+            .collect();
+        assert!(w[..3].iter().all(|&w| w == -1.0), "{w:?}");
+        assert!(w[3..].iter().all(|&w| w == 1.0), "{w:?}");
+        assert!(Mesh::new().compute_tangents_mikktspace().is_ok());
+        let mut no_uvs = quad();
+        no_uvs.uvs.clear();
+        assert!(no_uvs.compute_tangents_mikktspace().is_err());
     }
 
     #[test]

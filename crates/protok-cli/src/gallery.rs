@@ -130,7 +130,11 @@ pub fn gallery(
     let scenes = protok_scene::builtin::SCENES;
     let bar = progress.then(|| {
         let b = indicatif::ProgressBar::new(
-            (scenes.len() + GALLERY_EFFECTS.len() + protok_fx::geometry::DEMOS.len()) as u64 + 1,
+            (scenes.len()
+                + GALLERY_EFFECTS.len()
+                + protok_fx::geometry::DEMOS.len()
+                + protok_fx::texturing::DEMOS.len()) as u64
+                + 1,
         );
         b.set_style(
             indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {msg}")
@@ -254,6 +258,43 @@ pub fn gallery(
             &passes.join("; "),
             ms,
         ));
+        if let Some(b) = &bar {
+            b.inc(1);
+        }
+    }
+    for (demo, what) in protok_fx::texturing::DEMOS {
+        if let Some(b) = &bar {
+            b.set_message(format!("texture technique: {demo}"));
+        }
+        let t = Instant::now();
+        let frame = protok_fx::texturing::render_demo(demo, &device, size.0, size.1)
+            .map_err(|e| format!("texture demonstration {demo}: {e}"))?;
+        let ms = t.elapsed().as_secs_f64() * 1000.0;
+        let file = format!("tx_{demo}.png");
+        save(&frame.image, &dir.join(&file))?;
+        let passes: Vec<String> = frame
+            .passes
+            .iter()
+            .map(|(name, s)| format!("{name}: {} fragments shaded", s.raster.fragments_shaded))
+            .collect();
+        cards.push(card(
+            &file,
+            &format!("texture technique: {demo}"),
+            what,
+            &passes.join("; "),
+            ms,
+        ));
+        for p in &frame.pictures {
+            let file = format!("tx_{demo}_{}.png", p.name);
+            save_rgba8(&dir.join(&file), p.width, p.height, &p.rgba)?;
+            cards.push(card(
+                &file,
+                &format!("{demo}: {}", p.name.replace('_', " ")),
+                &p.caption,
+                &format!("{}x{}", p.width, p.height),
+                0.0,
+            ));
+        }
         if let Some(b) = &bar {
             b.inc(1);
         }

@@ -318,3 +318,16 @@ pub fn texture_from_fn(
     t.generate_mipmaps();
     Ok(t)
 }
+
+/// An upright rectangle `width` x `height` in the xy plane facing `+z`, centred on the
+/// origin, `cells` x `cells` quads: u along `+x`, v down (`-y`), both over [0, 1] on
+/// u,v set 0 and on set 1, tangents along `+x`.
+pub fn wall_mesh(width: f32, height: f32, cells: u32) -> Mesh {
+    let mut m = protok_scene::procedural::plane(1.0, cells);
+    m.transform(
+        &(Mat4::from_scale(Vec3::new(width, height, 1.0))
+            * Mat4::from_rotation_x(std::f32::consts::FRAC_PI_2)),
+    );
+    m.uvs1 = m.uvs.clone();
+    m
+}

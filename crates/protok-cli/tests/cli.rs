@@ -659,6 +659,11 @@ fn gallery_writes_every_scene_and_an_index() {
             "index.html lacks {png}"
         );
     }
+    for (demo, _) in protok_fx::texturing::DEMOS {
+        let png = format!("tx_{demo}.png");
+        assert!(files.contains(&png), "{png} missing");
+        assert!(html.contains(&format!("src=\"{png}\"")), "index.html lacks {png}");
+    }
     assert!(html.contains("ms per frame"));
     assert!(!files.iter().any(|f| f.contains(".partial")), "{files:?}");
 }

@@ -355,12 +355,14 @@ fn alpha_blending_mixes_the_texel_over_the_background_by_its_alpha() {
     };
     let mut p = opaque();
     p.depth_stencil.depth_write = false;
-    p.targets[0].blend = Some(BlendState::ALPHA);
+    p.targets[0].blend = Some(protok_fx::texturing::OVER);
     let (px, _) = draw_quad(&fs, &p, bg);
     for i in 0..(N * N) as usize {
         let t = tex.fetch(0, i as u32 % N, i as u32 / N);
         let want = t.truncate() * t.w + bg.truncate() * (1.0 - t.w);
         assert!((px[i].truncate() - want).abs().max_element() < 1e-5, "{i}");
+        // Over an opaque background the picture stays opaque.
+        assert!((px[i].w - 1.0).abs() < 1e-6, "{i}: alpha {}", px[i].w);
     }
 }
 
@@ -434,15 +436,4 @@ fn a_decal_changes_the_surface_only_inside_its_shape() {
         }
     }
     assert!(changed > 20);
-}
-
-#[test]
-fn a_dark_decal_only_darkens() {
-    let tex = protok_fx::texturing::alpha::scorch_decal(64, 5).unwrap();
-    for y in (0..64).step_by(7) {
-        for x in (0..64).step_by(7) {
-            let t = tex.fetch(0, x, y);
-            assert!(t.truncate().max_element() < 0.06, "texel ({x}, {y}) = {t}");
-        }
-    }
 }

@@ -84,7 +84,7 @@ impl Decals {
             slope: -1.0,
             clamp: 0.0,
         };
-        p.targets[0].blend = Some(BlendState::ALPHA);
+        p.targets[0].blend = Some(super::OVER);
         p
     }
 }
@@ -363,7 +363,7 @@ pub fn cutout_frame(device: &Device, width: u32, height: u32, time: f32) -> Resu
         ));
         if blend {
             pipeline.depth_stencil.depth_write = false;
-            pipeline.targets[0].blend = Some(BlendState::ALPHA);
+            pipeline.targets[0].blend = Some(super::OVER);
         }
         let mut draws = Vec::new();
         for (i, (pos, size, phase)) in trees.iter().enumerate() {

@@ -302,7 +302,7 @@ pub fn flipbook_demo(device: &Device, width: u32, height: u32) -> Result<Techniq
         let vs = object_vs(Mat4::from_translation(Vec3::new(x, 0.0, 0.0)), proj);
         let pipeline = Pipeline {
             targets: [TargetState {
-                blend: Some(BlendState::ALPHA),
+                blend: Some(super::OVER),
                 ..TargetState::default()
             }; MAX_COLOR_TARGETS],
             ..Pipeline::default()

@@ -331,3 +331,16 @@ pub fn wall_mesh(width: f32, height: f32, cells: u32) -> Mesh {
     m.uvs1 = m.uvs.clone();
     m
 }
+
+/// The "over" operator for straight (non-premultiplied) alpha: colour
+/// `src.rgb a + dst.rgb (1 - a)`, and alpha `a + dst.a (1 - a)`, so that what is blended
+/// over an opaque picture leaves it opaque (`BlendState::ALPHA` would write `a² + dst.a
+/// (1 - a)`, a picture with see-through halos where it was blended).
+pub const OVER: BlendState = BlendState {
+    color: BlendState::ALPHA.color,
+    alpha: BlendComponent {
+        src: BlendFactor::One,
+        dst: BlendFactor::OneMinusSrcAlpha,
+        op: BlendOp::Add,
+    },
+};

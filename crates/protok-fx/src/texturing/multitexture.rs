@@ -8,8 +8,8 @@
 //! or as the diffuse colour of a lit surface ([`Lighting::Modulate`]), whose specular
 //! intensity and gloss may come from a material parameter map ([`ParameterMap`]).
 use super::{
-    column_viewport, facing_normal, frame_targets, object_vs, view_projection,
-    MeshBuffers, Picture, Sun, TechniqueFrame,
+    column_viewport, facing_normal, frame_targets, object_vs, view_projection, MeshBuffers,
+    Picture, Sun, TechniqueFrame,
 };
 use crate::Result;
 use protok::glam::{Mat4, Vec2, Vec3, Vec4};

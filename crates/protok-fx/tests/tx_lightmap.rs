@@ -222,20 +222,17 @@ fn the_bake_is_bit_identical_for_any_thread_count() {
 }
 
 /// Linear albedo of the floor at `uv0` times the bilinear light map at `uv1`, computed from
-/// the floor's parametrisation for the ray through pixel centre (px, py).
-fn expected_floor_pixel(
+/// the floor's parametrisation for the ray through the window point (x, y).
+fn expected_floor_color(
     room: &Room,
     map: &Texture,
     vp: Mat4,
     size: (u32, u32),
-    px: u32,
-    py: u32,
+    x: f32,
+    y: f32,
 ) -> Vec3 {
     let inv = vp.inverse();
-    let ndc = Vec2::new(
-        2.0 * (px as f32 + 0.5) / size.0 as f32 - 1.0,
-        1.0 - 2.0 * (py as f32 + 0.5) / size.1 as f32,
-    );
+    let ndc = Vec2::new(2.0 * x / size.0 as f32 - 1.0, 1.0 - 2.0 * y / size.1 as f32);
     let near = inv.project_point3(ndc.extend(0.0));
     let far = inv.project_point3(ndc.extend(1.0));
     let d = far - near;
@@ -259,6 +256,28 @@ fn expected_floor_pixel(
             .truncate();
     let light = LightMap::SAMPLER.sample_level(map, uv1, 0.0).truncate();
     albedo * light
+}
+
+/// The range of [`expected_floor_color`] over points within 0.1 pixel of the centre of
+/// pixel (px, py) (the rasterizer snaps vertices to a sub-pixel grid), per channel.
+fn expected_floor_pixel(
+    room: &Room,
+    map: &Texture,
+    vp: Mat4,
+    size: (u32, u32),
+    px: u32,
+    py: u32,
+) -> (Vec3, Vec3) {
+    let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
+    for dy in [-0.1, 0.0, 0.1] {
+        for dx in [-0.1, 0.0, 0.1] {
+            let (x, y) = (px as f32 + 0.5 + dx, py as f32 + 0.5 + dy);
+            let c = expected_floor_color(room, map, vp, size, x, y);
+            lo = lo.min(c);
+            hi = hi.max(c);
+        }
+    }
+    (lo, hi)
 }
 
 /// The pixel a world point projects to.
@@ -300,21 +319,24 @@ fn a_light_mapped_surface_equals_the_baked_value_times_albedo() {
     ];
     for p in points {
         let (px, py) = pixel_of(vp, p, size);
-        let expected = expected_floor_pixel(room, &map.total, vp, size, px, py);
+        let (lo, hi) = expected_floor_pixel(room, &map.total, vp, size, px, py);
+        let slack = 1e-3 * hi.max_element().max(0.1);
         let got = color.pixel(px, py).truncate();
         assert!(
-            (got - expected).abs().max_element() < 2e-3 * expected.max_element().max(0.1),
-            "pixel ({px}, {py}) of {p}: {got} vs {expected}"
+            got.cmpge(lo - slack).all() && got.cmple(hi + slack).all(),
+            "pixel ({px}, {py}) of {p}: {got} vs {lo} .. {hi}"
         );
         // The gallery picture is the same, in sRGB RGBA8.
         let srgb = frame.image.read_rgba8();
         let i = (py * size.0 + px) as usize * 4;
         for ch in 0..3 {
-            let e = linear_to_srgb(expected[ch].clamp(0.0, 1.0)) * 255.0;
+            let enc = |v: f32| linear_to_srgb(v.clamp(0.0, 1.0)) * 255.0;
             let g = srgb[i + ch] as f32;
             assert!(
-                (g - e).abs() <= 1.0,
-                "sRGB pixel ({px}, {py}) channel {ch}: {g} vs {e}"
+                g >= enc(lo[ch]) - 1.0 && g <= enc(hi[ch]) + 1.0,
+                "sRGB pixel ({px}, {py}) channel {ch}: {g} vs {} .. {}",
+                enc(lo[ch]),
+                enc(hi[ch])
             );
         }
     }

@@ -662,7 +662,10 @@ fn gallery_writes_every_scene_and_an_index() {
     for (demo, _) in protok_fx::texturing::DEMOS {
         let png = format!("tx_{demo}.png");
         assert!(files.contains(&png), "{png} missing");
-        assert!(html.contains(&format!("src=\"{png}\"")), "index.html lacks {png}");
+        assert!(
+            html.contains(&format!("src=\"{png}\"")),
+            "index.html lacks {png}"
+        );
     }
     assert!(html.contains("ms per frame"));
     assert!(!files.iter().any(|f| f.contains(".partial")), "{files:?}");

@@ -303,7 +303,7 @@ impl Room {
             // Four tiles with thin grout and a faint variation per tile.
             let grout = |x: f32| {
                 let f = (x * 2.0).fract();
-                f < 0.04 || f > 0.96
+                !(0.04..=0.96).contains(&f)
             };
             let tile = ((u * 2.0) as u32 + 2 * (v * 2.0) as u32) as f32;
             let c = if grout(u) || grout(v) {

@@ -357,12 +357,12 @@ fn alpha_blending_mixes_the_texel_over_the_background_by_its_alpha() {
     p.depth_stencil.depth_write = false;
     p.targets[0].blend = Some(protok_fx::texturing::OVER);
     let (px, _) = draw_quad(&fs, &p, bg);
-    for i in 0..(N * N) as usize {
+    for (i, p) in px.iter().enumerate() {
         let t = tex.fetch(0, i as u32 % N, i as u32 / N);
         let want = t.truncate() * t.w + bg.truncate() * (1.0 - t.w);
-        assert!((px[i].truncate() - want).abs().max_element() < 1e-5, "{i}");
+        assert!((p.truncate() - want).abs().max_element() < 1e-5, "{i}");
         // Over an opaque background the picture stays opaque.
-        assert!((px[i].w - 1.0).abs() < 1e-6, "{i}: alpha {}", px[i].w);
+        assert!((p.w - 1.0).abs() < 1e-6, "{i}: alpha {}", p.w);
     }
 }
 

@@ -142,16 +142,19 @@ fn a_normal_mapped_flat_plane_shades_like_the_displaced_surface_it_encodes() {
     // Tolerances: the normal map stores each component in 8 bits (+-0.5/255, so N.L moves
     // by up to ~0.8/255, more after bilinear filtering and renormalising), its central
     // differences and the grid's linearly interpolated normals each err by well under 1%
-    // of the slope for a field of 2-3 periods over 256 texels / 128 cells: mean < 1.5/255,
-    // 95% of pixels within 3/255. A wrong sign or axis of the frame errs by tens of levels.
-    let (mean, close) = compare(&normal_mapped, &displaced, 3.0);
+    // of the slope for a field of 2-3 periods over 256 texels / 128 cells: mean < 1/255,
+    // 99% of pixels within 2/255 (measured: mean 0.35/255, all within 2/255). A wrong sign
+    // or axis of the frame errs by tens of levels (a flipped bitangent: mean 25/255).
+    let (mean, close) = compare(&normal_mapped, &displaced, 2.0);
+    eprintln!("normal map vs displaced: mean {mean}/255, {close} within 2/255");
     assert!(
-        mean < 1.5 && close >= 0.95,
-        "normal map: mean {mean}/255, {close} within 3/255"
+        mean < 1.0 && close >= 0.99,
+        "normal map: mean {mean}/255, {close} within 2/255"
     );
 
     // Bump mapping from the height texture itself, no 8-bit storage: texture-space
-    // differences through the vertex tangents match as closely.
+    // differences through the vertex tangents match more closely still (measured: mean
+    // 0.04/255; the grid's interpolation is then the main error).
     let bumped = render(&|t| {
         let fs = BumpFs {
             height: HeightMap {
@@ -169,15 +172,17 @@ fn a_normal_mapped_flat_plane_shades_like_the_displaced_surface_it_encodes() {
         };
         device.draw(t, &pipeline, &vs, &fs, &flat.draw()).unwrap()
     });
-    let (mean, close) = compare(&bumped, &displaced, 3.0);
+    let (mean, close) = compare(&bumped, &displaced, 1.0);
+    eprintln!("texture-space bump vs displaced: mean {mean}/255, {close} within 1/255");
     assert!(
-        mean < 1.5 && close >= 0.95,
-        "texture-space bump: mean {mean}/255, {close} within 3/255"
+        mean < 0.5 && close >= 0.99,
+        "texture-space bump: mean {mean}/255, {close} within 1/255"
     );
 
     // The screen-space surface gradient differentiates the height over one pixel (fine
     // derivatives: a forward difference shared by the quad's two lanes, half a pixel off
-    // centre, about 0.1 rad of the field's phase here): looser, mean < 4/255, 90% within 8/255.
+    // centre, about 0.1 rad of the field's phase here): looser, mean < 2.5/255, 95% within
+    // 6/255 (measured: mean 0.95/255).
     let screen = render(&|t| {
         let fs = BumpFs {
             height: HeightMap {
@@ -193,10 +198,11 @@ fn a_normal_mapped_flat_plane_shades_like_the_displaced_surface_it_encodes() {
         };
         device.draw(t, &pipeline, &vs, &fs, &flat.draw()).unwrap()
     });
-    let (mean, close) = compare(&screen, &displaced, 8.0);
+    let (mean, close) = compare(&screen, &displaced, 6.0);
+    eprintln!("screen-space bump vs displaced: mean {mean}/255, {close} within 6/255");
     assert!(
-        mean < 4.0 && close >= 0.9,
-        "screen-space bump: mean {mean}/255, {close} within 8/255"
+        mean < 2.5 && close >= 0.95,
+        "screen-space bump: mean {mean}/255, {close} within 6/255"
     );
 
     // And the surface is not flat: unperturbed shading differs from all of these.
@@ -285,6 +291,7 @@ fn tangent_frames_from_ddx_ddy_and_from_mikktspace_agree_on_a_smooth_mesh() {
     }
     assert!(n > 5000, "{n} interior pixels");
     let (close, same_hand) = (close as f32 / n as f32, same_hand as f32 / n as f32);
+    eprintln!("{n} pixels: {close} within 5 degrees, {same_hand} of the same handedness");
     assert!(close >= 0.99, "{close} of the pixels within 5 degrees");
     assert!(
         same_hand >= 0.99,
@@ -407,7 +414,9 @@ fn normal_map_and_mikktspace_conventions() {
 fn the_demos_render_with_their_pictures() {
     let device = device();
     for name in ["bump", "normal_map", "displacement"] {
+        let start = std::time::Instant::now();
         let frame = texturing::render_demo(name, &device, 128, 64).unwrap();
+        eprintln!("{name}: {:?} at 128 x 64", start.elapsed());
         assert_eq!((frame.image.width(), frame.image.height()), (128, 64));
         assert_eq!(frame.passes.len(), 2, "{name}");
         assert!(

@@ -559,8 +559,9 @@ pub fn displacement_demo(device: &Device, width: u32, height: u32) -> Result<Tec
         height_color(heights[y * SIZE as usize + x]).extend(1.0)
     })?;
     let half = (width / 2).max(1);
-    let eye = Vec3::new(0.0, 0.42, 2.2);
-    let vp = view_projection(eye, Vec3::new(0.0, 0.05, -0.3), half, height);
+    // Low over the near edge, looking along the surface: the far half is at a grazing angle.
+    let eye = Vec3::new(0.0, 0.5, 1.25);
+    let vp = view_projection(eye, Vec3::new(0.0, 0.0, -0.6), half, height);
     let sun = Sun {
         to_light: Vec3::new(-0.75, 0.45, -0.45).normalize(),
         ambient: Vec3::splat(0.2),

@@ -396,6 +396,12 @@ fn schlick_fresnel_and_tone_mapping_behave() {
         let f = |c: f32| schlick(Vec3::splat(f0), c).x;
         assert!((f(1.0) - f0).abs() < 1e-6, "normal incidence gives F0");
         assert!((f(0.0) - 1.0).abs() < 1e-6, "grazing gives 1");
+        let half = f0 + (1.0 - f0) / 32.0;
+        assert!(
+            (f(0.5) - half).abs() < 1e-6,
+            "the fifth power: {} vs {half}",
+            f(0.5)
+        );
         let mut last = f(0.0);
         for k in 1..=100 {
             let v = f(k as f32 / 100.0);

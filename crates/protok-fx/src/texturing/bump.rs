@@ -472,7 +472,8 @@ pub fn normal_map_demo(device: &Device, width: u32, height: u32) -> Result<Techn
         })?;
     let mesh = MeshBuffers::new(&torus);
     let half = (width / 2).max(1);
-    let eye = Vec3::new(0.0, 1.9, 2.6);
+    // 4.2 from the centre: the torus (outer radius 1.42) fits its panel's width.
+    let eye = Vec3::new(0.0, 1.9, 2.6) * 1.3;
     let vp = view_projection(eye, Vec3::new(0.0, -0.1, 0.0), half, height);
     let vs = object_vs(Mat4::from_rotation_y(0.3), vp);
     let sun = Sun {

@@ -46,7 +46,9 @@ use protok::glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
 use protok::*;
 use protok_scene::procedural;
 use protok_scene::render::StdVaryings;
-use protok_scene::textures::{normal_map_from_height, sky_cube, sun_direction, value_noise};
+use protok_scene::textures::{
+    normal_map_from_height, sky_color, sky_cube, sun_direction, value_noise,
+};
 use std::path::Path;
 
 /// The names of the cube faces in storage order.
@@ -1073,14 +1075,17 @@ fn row_viewport(y: u32, width: u32, height: u32) -> Viewport {
     }
 }
 
-/// The HDR demonstration: a floating-point sky cube whose sun has radiance 40 reflected by a
-/// row of spheres of rising Fresnel reflectance F0 (0.02, 0.1, 0.3, 0.6, 1), over a dark red
-/// base. The top half stores the linear result as it is (everything above 1 clips to white),
-/// the bottom half tone-maps it with the ACES fit first (the sun's reflection stays a sun).
+/// The HDR demonstration: spheres of rising Fresnel reflectance F0 (0.02, 0.1, 0.3, 0.6, 1,
+/// left to right) over a red base reflecting the sky. Top half: an 8-bit-style environment,
+/// the sky clamped to [0, 1] before it is reflected, so the sun is just white and its
+/// reflection on the dielectric spheres (F0 0.02 to 0.1) all but vanishes. Bottom half: the
+/// floating-point sky cube, whose sun has radiance 40: even 2 % of it is a bright highlight;
+/// the result is tone-mapped with the ACES fit before the sRGB target stores it.
 pub fn hdr_demo(device: &Device, width: u32, height: u32) -> Result<TechniqueFrame> {
     let sky = sky_cube(128);
-    let eye = Vec3::new(0.0, 1.3, -7.0);
-    let target = Vec3::new(0.0, 0.2, 0.0);
+    let ldr_sky = cube_from_fn(128, |d| sky_color(d).min(Vec3::ONE).extend(1.0))?;
+    let eye = Vec3::new(0.0, 1.0, -5.2);
+    let target = Vec3::new(0.0, 0.1, 0.0);
     let half = (height / 2).max(1);
     let vp = view_projection(eye, target, width, half);
     let (mut color, mut depth) = frame_targets(width, height, Vec3::ZERO)?;
@@ -1088,9 +1093,9 @@ pub fn hdr_demo(device: &Device, width: u32, height: u32) -> Result<TechniqueFra
     let sphere = MeshBuffers::new(&procedural::uv_sphere(0.8, 32, 64));
     let f0s = [0.02, 0.1, 0.3, 0.6, 1.0];
     let mut passes = Vec::new();
-    for (row, tone, name) in [
-        (0, ToneMap::LINEAR, "clamped"),
-        (height - half, ToneMap::ACES, "ACES"),
+    for (row, env, tone, name) in [
+        (0, &ldr_sky, ToneMap::LINEAR, "sky clamped to 1"),
+        (height - half, &sky, ToneMap::ACES, "HDR sky, ACES"),
     ] {
         let pipeline = Pipeline {
             depth_stencil: DepthStencilState::LESS_WRITE,
@@ -1099,17 +1104,18 @@ pub fn hdr_demo(device: &Device, width: u32, height: u32) -> Result<TechniqueFra
         };
         passes.push((
             format!("sky ({name})"),
-            draw_sky(device, &mut targets, &pipeline, vp, eye, &sky, tone)?,
+            draw_sky(device, &mut targets, &pipeline, vp, eye, env, tone)?,
         ));
         let mut total = DrawStats::default();
         for (k, &f0) in f0s.iter().enumerate() {
-            let at = Vec3::new((k as f32 - 2.0) * 1.9, 0.0, 0.0);
+            // The camera looks along +z: world -x is on the right.
+            let at = Vec3::new((2.0 - k as f32) * 1.9, 0.0, 0.0);
             total.add(&device.draw(
                 &mut targets,
                 &pipeline,
                 &object_vs(Mat4::from_translation(at), vp),
                 &EnvironmentReflection {
-                    environment: &sky,
+                    environment: env,
                     sampler: Sampler::TRILINEAR,
                     view: ViewRay::FromEye(eye),
                     reflectance: Reflectance {

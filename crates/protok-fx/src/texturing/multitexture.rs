@@ -220,7 +220,12 @@ pub fn demo(device: &Device, width: u32, height: u32) -> Result<TechniqueFrame> 
     ];
     let panels = 4u32;
     let w = (width / panels).max(1);
-    let eye = Vec3::new(0.0, 0.6, 3.4);
+    // Far enough that the unit ball fits its panel across the narrower field of view (the
+    // projection's vertical field is 0.8 rad), with a little margin.
+    let aspect = (w as f32 / height.max(1) as f32).min(1.0);
+    let half_fov = ((0.4f32).tan() * aspect).atan();
+    let distance = 1.12 / half_fov.sin();
+    let eye = Vec3::new(0.0, 0.18, 1.0).normalize() * distance;
     let vp = view_projection(eye, Vec3::ZERO, w, height);
     let sun = Sun {
         to_light: Vec3::new(-0.5, 0.55, 0.65).normalize(),

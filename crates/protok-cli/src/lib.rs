@@ -3,6 +3,7 @@
 pub mod bench;
 pub mod effects_cmd;
 pub mod gallery;
+pub mod interrupt;
 pub mod lights_bench;
 pub mod programs;
 pub mod render_cmd;

@@ -170,14 +170,49 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    match run(cli) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
+    // A bug must still end in one line on stderr and status 1, not a panic trace. The hook
+    // only records the panic: the loaders turn panics of the crates they call into errors
+    // (caught, nothing to print); one that reaches `main` is printed there.
+    std::panic::set_hook(Box::new(|info| {
+        let what = info
+            .payload()
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| info.payload().downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown".into());
+        let at = info
+            .location()
+            .map(|l| format!(" at {}:{}", l.file(), l.line()))
+            .unwrap_or_default();
+        if let Ok(mut last) = LAST_PANIC.lock() {
+            *last = Some(format!("{what}{at}").replace('\n', " "));
+        }
+    }));
+    protok_cli::interrupt::install();
+    match std::panic::catch_unwind(|| run(cli)) {
+        Ok(Ok(())) if protok_cli::interrupt::requested() => {
+            eprintln!("protok: interrupted; the frames written are complete");
+            ExitCode::from(protok_cli::interrupt::EXIT_INTERRUPTED)
+        }
+        Ok(Ok(())) => ExitCode::SUCCESS,
+        Ok(Err(e)) => {
             eprintln!("protok: {e}");
+            ExitCode::from(1)
+        }
+        Err(_) => {
+            let what = LAST_PANIC
+                .lock()
+                .ok()
+                .and_then(|mut l| l.take())
+                .unwrap_or_else(|| "a panic".into());
+            eprintln!("protok: internal error (a bug; please report it): {what}");
             ExitCode::from(1)
         }
     }
 }
+
+/// The message and place of the last panic, recorded by the panic hook.
+static LAST_PANIC: std::sync::Mutex<Option<String>> = std::sync::Mutex::new(None);
 
 fn run(cli: Cli) -> Result<(), String> {
     match cli.command {
@@ -394,7 +429,7 @@ fn run(cli: Cli) -> Result<(), String> {
             let img = t
                 .render(&device)
                 .map_err(|e| format!("{}: {e}", trace.display()))?;
-            img.save_png(&out).map_err(|e| e.to_string())?;
+            render_cmd::write_atomically(&out, |tmp| img.save_png(tmp).map_err(|e| e.to_string()))?;
             Ok(())
         }
     }

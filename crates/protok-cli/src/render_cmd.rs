@@ -195,6 +195,10 @@ pub fn run(job: &RenderJob, progress: bool) -> Result<Vec<PathBuf>, String> {
             job.out.display()
         ));
     }
+    let (w, h) = job.size;
+    protok::Limits::DEFAULT
+        .check_target("--size x --ssaa", w * job.ssaa, h * job.ssaa)
+        .map_err(|e| e.to_string())?;
     let registry = protok_fx::Registry::with_builtin();
     let mut effect = job
         .effect
@@ -226,6 +230,9 @@ pub fn run(job: &RenderJob, progress: bool) -> Result<Vec<PathBuf>, String> {
     };
     let mut written = Vec::new();
     for f in frames {
+        if crate::interrupt::requested() {
+            break;
+        }
         let cam = frame_camera(&scene, job.camera, f, job.frames.is_some())?;
         let settings = FrameSettings {
             width: job.size.0,
@@ -284,9 +291,15 @@ pub fn write_atomically(
         .map(|e| e.to_string_lossy().into_owned())
         .unwrap_or_default();
     let tmp = path.with_file_name(format!(".{name}.partial.{ext}"));
-    write(&tmp).inspect_err(|_| {
-        let _ = std::fs::remove_file(&tmp);
-    })?;
-    std::fs::rename(&tmp, path)
-        .map_err(|e| format!("{}: cannot rename into place: {e}", path.display()))
+    crate::interrupt::writing(Some(tmp.clone()));
+    let result = write(&tmp)
+        .inspect_err(|_| {
+            let _ = std::fs::remove_file(&tmp);
+        })
+        .and_then(|()| {
+            std::fs::rename(&tmp, path)
+                .map_err(|e| format!("{}: cannot rename into place: {e}", path.display()))
+        });
+    crate::interrupt::writing(None);
+    result
 }

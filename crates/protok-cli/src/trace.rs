@@ -11,8 +11,8 @@ use protok::glam::{DMat4, DVec4, Vec2, Vec4};
 use protok::{
     BlendComponent, BlendFactor, BlendOp, BlendState, ClipDepth, ColorFormat, ColorTarget,
     CompareFunction, CullMode, DepthFormat, DepthStencilState, DepthStencilTarget, Device, Draw,
-    FillRule, Filter, FrontFace, Indices, LodLog2, MipFilter, Pipeline, RenderTargets, Sampler,
-    Texture, Wrap,
+    FillRule, Filter, FrontFace, Indices, Limits, LodLog2, MipFilter, Pipeline, RenderTargets,
+    Sampler, Texture, Wrap,
 };
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -170,14 +170,38 @@ const MIN_FILTERS: &[(&str, (Filter, MipFilter))] = &[
 impl Trace {
     /// Reads and parses a trace file; textures named by file are resolved beside it.
     pub fn load(path: &Path) -> R<Trace> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| TraceError(format!("{}: cannot read: {e}", path.display())))?;
+        Trace::load_with_limits(path, &Limits::DEFAULT)
+    }
+
+    /// [`Trace::load`] under `limits`: the file's size against `max_allocation` before it
+    /// is read, then as [`Trace::parse_with_limits`].
+    pub fn load_with_limits(path: &Path, limits: &Limits) -> R<Trace> {
+        let at = |e: String| TraceError(format!("{}: {e}", path.display()));
+        let meta = std::fs::metadata(path).map_err(|e| at(format!("cannot read: {e}")))?;
+        if !meta.is_file() {
+            return Err(at("not a regular file".into()));
+        }
+        Limits::check(
+            "file size (bytes)",
+            "max_allocation",
+            meta.len(),
+            limits.max_allocation,
+        )
+        .map_err(|e| at(e.to_string()))?;
+        let text = std::fs::read_to_string(path).map_err(|e| at(format!("cannot read: {e}")))?;
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-        Trace::parse(&text, &dir).map_err(|e| TraceError(format!("{}: {e}", path.display())))
+        Trace::parse_with_limits(&text, &dir, limits).map_err(|e| at(e.0))
     }
 
     /// Parses trace JSON; `dir` resolves texture files.
     pub fn parse(text: &str, dir: &Path) -> R<Trace> {
+        Trace::parse_with_limits(text, dir, &Limits::DEFAULT)
+    }
+
+    /// [`Trace::parse`] under `limits`: the target size against the target caps, every
+    /// draw's vertex and index counts against `max_vertices` and `max_indices`, texture
+    /// sizes against the texture caps (PNG files from their headers, before decoding).
+    pub fn parse_with_limits(text: &str, dir: &Path, limits: &Limits) -> R<Trace> {
         let root: Value = serde_json::from_str(text).map_err(|e| {
             TraceError(format!(
                 "invalid JSON at line {}, column {}: {e}",
@@ -201,6 +225,9 @@ impl Trace {
         };
         let width = dim("width")?;
         let height = dim("height")?;
+        limits
+            .check_target("the trace's target", width, height)
+            .map_err(|e| TraceError(e.to_string()))?;
         let clear_color = match root.get("clear_color") {
             Some(v) => {
                 let c = floats::<4>(v, "clear_color")?;
@@ -219,7 +246,9 @@ impl Trace {
         )?;
         let mut draws = Vec::with_capacity(draws_v.len());
         for (i, d) in draws_v.iter().enumerate() {
-            draws.push(parse_draw(d, dir).map_err(|e| TraceError(format!("draw {i}: {e}")))?);
+            draws.push(
+                parse_draw(d, dir, limits).map_err(|e| TraceError(format!("draw {i}: {e}")))?,
+            );
         }
         Ok(Trace {
             width,
@@ -257,7 +286,38 @@ impl Trace {
     }
 }
 
-fn parse_draw(d: &Value, dir: &Path) -> R<TraceDraw> {
+/// A texture file, its size checked against `limits` from its header before it is decoded
+/// (and the decoder capped as well).
+fn load_png(path: &Path, limits: &Limits) -> Result<image::DynamicImage, String> {
+    let meta = std::fs::metadata(path).map_err(|e| e.to_string())?;
+    if !meta.is_file() {
+        return Err("not a regular file".into());
+    }
+    Limits::check(
+        "file size (bytes)",
+        "max_allocation",
+        meta.len(),
+        limits.max_allocation,
+    )
+    .map_err(|e| e.to_string())?;
+    let open = || {
+        image::ImageReader::open(path)
+            .and_then(|r| r.with_guessed_format())
+            .map_err(|e| e.to_string())
+    };
+    let (w, h) = open()?.into_dimensions().map_err(|e| e.to_string())?;
+    limits
+        .check_texture("texture", w, h, 1)
+        .map_err(|e| e.to_string())?;
+    let mut reader = open()?;
+    let mut caps = image::Limits::default();
+    caps.max_image_width = Some(w);
+    caps.max_image_height = Some(h);
+    reader.limits(caps);
+    reader.decode().map_err(|e| e.to_string())
+}
+
+fn parse_draw(d: &Value, dir: &Path, limits: &Limits) -> R<TraceDraw> {
     if !d.is_object() {
         return fail(format!("expected an object, found {d}"));
     }
@@ -298,6 +358,9 @@ fn parse_draw(d: &Value, dir: &Path) -> R<TraceDraw> {
         None => None,
     };
     let n = positions.len();
+    limits
+        .check_vertices("'positions'", n as u64)
+        .map_err(|e| TraceError(e.to_string()))?;
     let mut vertices = Vec::with_capacity(n);
     for (i, p) in positions.iter().enumerate() {
         let what = format!("'positions'[{i}]");
@@ -346,6 +409,9 @@ fn parse_draw(d: &Value, dir: &Path) -> R<TraceDraw> {
     let indices = match d.get("indices") {
         Some(ix) => {
             let ix = list(ix, "'indices'")?;
+            limits
+                .check_indices("'indices'", ix.len() as u64)
+                .map_err(|e| TraceError(e.to_string()))?;
             let mut out = Vec::with_capacity(ix.len());
             for (i, v) in ix.iter().enumerate() {
                 match v.as_u64() {
@@ -461,7 +527,7 @@ fn parse_draw(d: &Value, dir: &Path) -> R<TraceDraw> {
     }
     let texture = match d.get("texture") {
         None | Some(Value::Null) => None,
-        Some(t) => Some(parse_texture(t, d.get("sampler"), dir)?),
+        Some(t) => Some(parse_texture(t, d.get("sampler"), dir, limits)?),
     };
     Ok(TraceDraw {
         vertices,
@@ -471,11 +537,16 @@ fn parse_draw(d: &Value, dir: &Path) -> R<TraceDraw> {
     })
 }
 
-fn parse_texture(t: &Value, sampler: Option<&Value>, dir: &Path) -> R<(Texture, Sampler)> {
+fn parse_texture(
+    t: &Value,
+    sampler: Option<&Value>,
+    dir: &Path,
+    limits: &Limits,
+) -> R<(Texture, Sampler)> {
     let (w, h, rgba) = if let Some(png) = t.get("png") {
         let name = string(png, "'texture'.'png'")?;
         let path: PathBuf = dir.join(name);
-        let img = image::open(&path)
+        let img = load_png(&path, limits)
             .map_err(|e| {
                 TraceError(format!(
                     "'texture'.'png': cannot load {}: {e}",
@@ -496,6 +567,9 @@ fn parse_texture(t: &Value, sampler: Option<&Value>, dir: &Path) -> R<(Texture, 
                 "'texture'.'checker': size {size} must be in 1..=4096 and cell {cell} at least 1"
             ));
         }
+        limits
+            .check_texture("'texture'.'checker'", size as u32, size as u32, 1)
+            .map_err(|e| TraceError(e.to_string()))?;
         let colors = list(
             c.get("colors")
                 .ok_or_else(|| TraceError("'texture'.'checker': missing key 'colors'".into()))?,

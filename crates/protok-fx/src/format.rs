@@ -199,6 +199,7 @@ pub struct FileIncludes;
 impl IncludeSource for FileIncludes {
     fn load(&self, from: &Path, name: &str) -> Result<(PathBuf, String)> {
         let p = from.parent().unwrap_or(Path::new(".")).join(name);
+        crate::check_effect_file(&p)?;
         let text = std::fs::read_to_string(&p).map_err(|source| Error::Io {
             file: p.clone(),
             source,

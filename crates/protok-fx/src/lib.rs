@@ -173,12 +173,39 @@ pub fn builtin_effect_with(name: &str, registry: &Registry) -> Result<Effect> {
 /// An effect file from disk (includes relative to it).
 pub fn load_effect(path: impl AsRef<Path>, registry: &Registry) -> Result<Effect> {
     let path = path.as_ref();
+    check_effect_file(path)?;
     let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
         file: path.to_path_buf(),
         source,
     })?;
     parse_effect(&text, path, registry, &FileIncludes)
 }
+
+/// Effect files (and their includes) are text of a few kilobytes: anything larger than
+/// [`MAX_EFFECT_FILE_BYTES`], or not a regular file, is refused before it is read.
+pub(crate) fn check_effect_file(path: &Path) -> Result<()> {
+    let meta = std::fs::metadata(path).map_err(|source| Error::Io {
+        file: path.to_path_buf(),
+        source,
+    })?;
+    let bad = |why: String| Error::Io {
+        file: path.to_path_buf(),
+        source: std::io::Error::new(std::io::ErrorKind::InvalidInput, why),
+    };
+    if !meta.is_file() {
+        return Err(bad("not a regular file".into()));
+    }
+    protok::Limits::check(
+        "effect file size (bytes)",
+        "MAX_EFFECT_FILE_BYTES",
+        meta.len(),
+        MAX_EFFECT_FILE_BYTES,
+    )
+    .map_err(|e| bad(e.to_string()))
+}
+
+/// The largest effect file (or included file) protok reads: 4 MiB.
+pub const MAX_EFFECT_FILE_BYTES: u64 = 4 << 20;
 
 /// A built-in effect by name, or an effect file when `name` is a path to one (it ends
 /// in `.toml` or names an existing file).

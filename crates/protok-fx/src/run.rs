@@ -196,6 +196,23 @@ impl EffectRunner {
     }
 
     fn prepare_targets(&mut self, w: u32, h: u32, background: Vec4) -> Result<()> {
+        // Every target against the target caps, and all of them together against the
+        // allocation cap, before any is allocated: an effect file is untrusted input (eight
+        // 16384x16384 float targets would be 32 GiB).
+        let limits = protok::Limits::DEFAULT;
+        let mut budget = protok::Allocation::new(&limits);
+        let px = |w: u32, h: u32| w as u64 * h as u64;
+        budget.charge("the frame's colour and depth targets", px(w, h) * (16 + 8))?;
+        for t in &self.effect.targets {
+            let (tw, th) = t.size.resolve(w, h);
+            let what = format!("target `{}`", t.name);
+            limits.check_target(&what, tw, th)?;
+            let bytes = match t.format {
+                TargetFormat::Color(f) => f.bytes_per_pixel() as u64,
+                TargetFormat::Depth(_) => 8,
+            };
+            budget.charge(&what, px(tw, th) * bytes)?;
+        }
         let n = 2 + self.effect.targets.len();
         self.slots.resize_with(n, || None);
         let fits_color = |s: &Option<Slot>, w: u32, h: u32, f: ColorFormat| matches!(s, Some(Slot::Color(c)) if c.width() == w && c.height() == h && c.format() == f);

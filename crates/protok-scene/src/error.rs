@@ -19,3 +19,13 @@ pub enum Error {
     #[error("{0}")]
     Unknown(String),
 }
+
+/// The size of a regular file; devices, pipes and folders are refused (a reference to
+/// `/dev/zero` in a scene file must not be read to its end).
+pub(crate) fn regular_file_len(path: &std::path::Path) -> Result<u64, String> {
+    let m = std::fs::metadata(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+    if !m.is_file() {
+        return Err(format!("{}: not a regular file", path.display()));
+    }
+    Ok(m.len())
+}

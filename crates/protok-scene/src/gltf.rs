@@ -3,14 +3,14 @@
 //! KHR_lights_punctual, KHR_texture_transform and KHR_materials_unlit extensions.
 //!
 //! Stage: set-up. Errors name the file and the object at fault.
-use crate::error::Error;
+use crate::error::{regular_file_len, Error};
 use crate::mesh::Mesh;
 use crate::scene::{
     AlphaMode, Camera, Light, LightKind, Material, Projection, Scene, TextureRef, UvTransform,
 };
 use gltf::texture::{MagFilter, MinFilter, WrappingMode};
 use protok::glam::{Mat4, Vec2, Vec3, Vec4};
-use protok::{ColorFormat, Filter, MipFilter, Sampler, Texture, Wrap};
+use protok::{Allocation, ColorFormat, Filter, Limits, MipFilter, Sampler, Texture, Wrap};
 use std::collections::HashMap;
 use std::path::Path;
 use std::sync::Arc;
@@ -22,11 +22,28 @@ fn load_err(path: &Path, message: impl Into<String>) -> Error {
     }
 }
 
-/// Loads a .gltf or .glb file with its buffers and images.
+/// Loads a .gltf or .glb file with its buffers and images, under [`Limits::DEFAULT`].
 pub fn load(path: impl AsRef<Path>) -> Result<Scene, Error> {
+    load_with_limits(path, &Limits::DEFAULT)
+}
+
+/// Loads a .gltf or .glb file under `limits`: before anything is read or decoded, the
+/// file, every buffer (embedded, external or a data URI) and every decoded image are
+/// charged to one [`Allocation`] of `max_allocation` bytes; image sizes are checked against
+/// the texture caps from their headers, accessor counts against `max_vertices` and
+/// `max_indices`. External files must be regular files (not devices or pipes).
+///
+/// ```no_run
+/// use protok::Limits;
+/// let small = Limits { max_allocation: 64 << 20, ..Limits::DEFAULT };
+/// let scene = protok_scene::gltf::load_with_limits("upload.glb", &small)?;
+/// # Ok::<(), protok_scene::Error>(())
+/// ```
+pub fn load_with_limits(path: impl AsRef<Path>, limits: &Limits) -> Result<Scene, Error> {
     let path = path.as_ref();
+    let mut budget = Allocation::new(limits);
     let (doc, buffers, images) =
-        gltf::import(path).map_err(|e| load_err(path, format!("invalid glTF: {e}")))?;
+        import(path, limits, &mut budget).map_err(|e| load_err(path, e))?;
     let mut textures = TextureCache {
         images: &images,
         cache: HashMap::new(),
@@ -61,8 +78,8 @@ pub fn load(path: impl AsRef<Path>) -> Result<Scene, Error> {
                     m.name().unwrap_or("")
                 )
             };
-            if let Some(mesh) =
-                primitive(&p, &buffers).map_err(|e| load_err(path, format!("{}: {e}", what())))?
+            if let Some(mesh) = primitive(&p, &buffers, limits, &mut budget)
+                .map_err(|e| load_err(path, format!("{}: {e}", what())))?
             {
                 let mat = p.material().index().unwrap_or(default_material);
                 prims.push((Arc::new(mesh), mat));
@@ -154,6 +171,174 @@ pub fn load(path: impl AsRef<Path>) -> Result<Scene, Error> {
     Ok(scene)
 }
 
+/// Bytes of one mesh vertex with every attribute, as charged to the allocation budget.
+pub(crate) const MESH_VERTEX_BYTES: u64 = 4 * (3 + 3 + 2 + 2 + 4 + 4);
+/// Bytes per texel charged for a decoded image: the decoder's pixels (up to 16-bit RGBA),
+/// the RGBA8 texture and its mip chain.
+pub(crate) const IMAGE_TEXEL_BYTES: u64 = 16;
+
+type Imported = (
+    gltf::Document,
+    Vec<gltf::buffer::Data>,
+    Vec<gltf::image::Data>,
+);
+
+/// `gltf::import`, with every size checked against `limits` and charged to `budget` before
+/// it is read or decoded (the crate itself trusts the file: it reads external files to
+/// their end and decodes images of any size).
+fn import(path: &Path, limits: &Limits, budget: &mut Allocation) -> Result<Imported, String> {
+    let e = |e: protok::Error| e.to_string();
+    let len = regular_file_len(path)?;
+    budget.charge("the file", len).map_err(e)?;
+    let bytes = std::fs::read(path).map_err(|e| format!("cannot read: {e}"))?;
+    let gltf::Gltf { document, blob } =
+        gltf::Gltf::from_slice(&bytes).map_err(|e| format!("invalid glTF: {e}"))?;
+    drop(bytes);
+    let base = path.parent().unwrap_or(Path::new("."));
+    for b in document.buffers() {
+        let what = format!("buffer {}", b.index());
+        if let gltf::buffer::Source::Uri(uri) = b.source() {
+            let n = match resolve_uri(base, uri).map_err(|m| format!("{what}: {m}"))? {
+                Resolved::Data(payload) => payload.len() as u64 / 4 * 3,
+                Resolved::File(p) => regular_file_len(&p).map_err(|m| format!("{what}: {m}"))?,
+            };
+            budget.charge(&what, n).map_err(e)?;
+        }
+    }
+    let buffers = guarded("buffer", || {
+        gltf::import_buffers(&document, Some(base), blob)
+    })?;
+    for img in document.images() {
+        let what = format!("image {}", img.index());
+        let (w, h) = image_size(&img, base, &buffers).map_err(|m| format!("{what}: {m}"))?;
+        limits.check_texture(&what, w, h, 1).map_err(e)?;
+        budget
+            .charge(
+                &format!("{what} ({w}x{h}, decoded)"),
+                w as u64 * h as u64 * IMAGE_TEXEL_BYTES,
+            )
+            .map_err(e)?;
+    }
+    let images = guarded("image", || {
+        gltf::import_images(&document, Some(base), &buffers)
+    })?;
+    Ok((document, buffers, images))
+}
+
+/// Runs a `gltf` import step; its errors and any panic inside it become messages.
+fn guarded<T>(what: &str, f: impl FnOnce() -> gltf::Result<T>) -> Result<T, String> {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)) {
+        Ok(r) => r.map_err(|e| format!("invalid glTF ({what}): {e}")),
+        Err(_) => Err(format!("invalid glTF: malformed {what} data")),
+    }
+}
+
+/// Where a glTF URI points.
+enum Resolved<'a> {
+    /// The base64 payload of a `data:` URI.
+    Data(&'a str),
+    /// A file (relative to the glTF file, or a `file:` URI).
+    File(std::path::PathBuf),
+}
+
+/// Resolves a URI the way the `gltf` crate reads it, refusing what it would panic on (a
+/// percent-encoding that is not UTF-8) or cannot read (other schemes).
+fn resolve_uri<'a>(base: &Path, uri: &'a str) -> Result<Resolved<'a>, String> {
+    if let Some(rest) = uri.strip_prefix("data:") {
+        return Ok(Resolved::Data(
+            rest.split_once(";base64,").map_or(rest, |(_, d)| d),
+        ));
+    }
+    if let Some(rest) = uri
+        .strip_prefix("file://")
+        .or_else(|| uri.strip_prefix("file:"))
+    {
+        return Ok(Resolved::File(std::path::PathBuf::from(rest)));
+    }
+    if uri.contains(':') {
+        return Err(format!(
+            "URI '{uri}': unsupported scheme (data:, file: and relative paths are read)"
+        ));
+    }
+    let decoded =
+        percent_decode(uri).ok_or_else(|| format!("URI '{uri}': invalid percent-encoding"))?;
+    Ok(Resolved::File(base.join(decoded)))
+}
+
+/// `%XX` escapes decoded; `None` when one is malformed or the result is not UTF-8.
+fn percent_decode(s: &str) -> Option<String> {
+    let b = s.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        if b[i] == b'%' {
+            let hex = std::str::from_utf8(b.get(i + 1..i + 3)?).ok()?;
+            out.push(u8::from_str_radix(hex, 16).ok()?);
+            i += 3;
+        } else {
+            out.push(b[i]);
+            i += 1;
+        }
+    }
+    String::from_utf8(out).ok()
+}
+
+/// The width and height in an image file's header.
+fn header_size(bytes: &[u8]) -> Result<(u32, u32), String> {
+    image::ImageReader::new(std::io::Cursor::new(bytes))
+        .with_guessed_format()
+        .map_err(|e| format!("cannot read: {e}"))?
+        .into_dimensions()
+        .map_err(|e| format!("cannot read the image header: {e}"))
+}
+
+/// An image's width and height from its header (nothing is decoded).
+fn image_size(
+    img: &gltf::Image,
+    base: &Path,
+    buffers: &[gltf::buffer::Data],
+) -> Result<(u32, u32), String> {
+    match img.source() {
+        gltf::image::Source::View { view, .. } => {
+            let buf = buffers
+                .get(view.buffer().index())
+                .ok_or_else(|| format!("buffer {} does not exist", view.buffer().index()))?;
+            let bytes = view
+                .offset()
+                .checked_add(view.length())
+                .and_then(|end| buf.0.get(view.offset()..end))
+                .ok_or_else(|| {
+                    format!(
+                        "buffer view {} ({} bytes at {}) lies outside its {}-byte buffer",
+                        view.index(),
+                        view.length(),
+                        view.offset(),
+                        buf.0.len()
+                    )
+                })?;
+            header_size(bytes)
+        }
+        gltf::image::Source::Uri { uri, .. } => match resolve_uri(base, uri)? {
+            Resolved::Data(payload) => {
+                use base64::Engine;
+                let bytes = base64::engine::general_purpose::STANDARD
+                    .decode(payload)
+                    .map_err(|e| format!("invalid base64 data: {e}"))?;
+                header_size(&bytes)
+            }
+            Resolved::File(p) => {
+                regular_file_len(&p)?;
+                image::ImageReader::open(&p)
+                    .map_err(|e| format!("{}: cannot read: {e}", p.display()))?
+                    .with_guessed_format()
+                    .map_err(|e| format!("{}: cannot read: {e}", p.display()))?
+                    .into_dimensions()
+                    .map_err(|e| format!("{}: cannot read the image header: {e}", p.display()))
+            }
+        },
+    }
+}
+
 /// Checks that an accessor's data lies inside its buffer view and buffer, before the `gltf`
 /// crate's reader touches it (the reader trusts the file).
 fn check_accessor(
@@ -208,13 +393,35 @@ fn check_accessor(
     Ok(())
 }
 
-fn primitive(p: &gltf::Primitive, buffers: &[gltf::buffer::Data]) -> Result<Option<Mesh>, String> {
+fn primitive(
+    p: &gltf::Primitive,
+    buffers: &[gltf::buffer::Data],
+    limits: &Limits,
+    budget: &mut Allocation,
+) -> Result<Option<Mesh>, String> {
+    let e = |e: protok::Error| e.to_string();
+    let mut vertices = 0;
     for (sem, a) in p.attributes() {
         check_accessor(&a, &format!("{sem:?}"), buffers)?;
+        vertices = vertices.max(a.count() as u64);
     }
-    if let Some(a) = p.indices() {
-        check_accessor(&a, "indices", buffers)?;
-    }
+    limits.check_vertices("mesh", vertices).map_err(e)?;
+    let indices = match p.indices() {
+        Some(a) => {
+            check_accessor(&a, "indices", buffers)?;
+            a.count() as u64
+        }
+        None => vertices,
+    };
+    limits.check_indices("mesh", indices).map_err(e)?;
+    // Every vertex attribute as f32 (position, normal, two u,v sets, tangent, colour) and
+    // the indices as u32.
+    budget
+        .charge(
+            "mesh",
+            vertices.saturating_mul(MESH_VERTEX_BYTES) + indices.saturating_mul(4),
+        )
+        .map_err(e)?;
     // The reader is trusted only after the checks above; a panic inside it still becomes an
     // error rather than taking the process down.
     std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| read_primitive(p, buffers)))

@@ -2,16 +2,26 @@
 //!
 //! Stage: set-up. Faces are triangulated; MTL diffuse colour and map become the base colour,
 //! `Ns` (specular exponent) becomes roughness, `d` below 1 makes the material blended.
-use crate::error::Error;
+use crate::error::{regular_file_len, Error};
+use crate::gltf::{IMAGE_TEXEL_BYTES, MESH_VERTEX_BYTES};
 use crate::mesh::Mesh;
 use crate::scene::{AlphaMode, Material, Scene, TextureRef, UvTransform};
 use protok::glam::{Mat4, Vec2, Vec3, Vec4};
-use protok::{ColorSpace, Sampler, Texture};
+use protok::{Allocation, ColorSpace, Limits, Sampler, Texture};
+use std::cell::RefCell;
 use std::path::Path;
 use std::sync::Arc;
 
-/// Loads an OBJ file and the MTL files it references.
+/// Loads an OBJ file and the MTL files it references, under [`Limits::DEFAULT`].
 pub fn load(path: impl AsRef<Path>) -> Result<Scene, Error> {
+    load_with_limits(path, &Limits::DEFAULT)
+}
+
+/// Loads an OBJ file under `limits`: the OBJ, its MTL files and its textures are charged
+/// to one [`Allocation`] of `max_allocation` bytes before they are read (they must be
+/// regular files), textures are checked against the texture caps from their headers, and
+/// every object's vertex and index counts against `max_vertices` and `max_indices`.
+pub fn load_with_limits(path: impl AsRef<Path>, limits: &Limits) -> Result<Scene, Error> {
     let path = path.as_ref();
     let err = |m: String| Error::Load {
         path: path.display().to_string(),
@@ -22,10 +32,37 @@ pub fn load(path: impl AsRef<Path>) -> Result<Scene, Error> {
         single_index: true,
         ..Default::default()
     };
-    let (models, materials) =
-        tobj::load_obj(path, &opts).map_err(|e| err(format!("invalid OBJ: {e}")))?;
-    let materials = materials.map_err(|e| err(format!("cannot load its MTL: {e}")))?;
+    let budget = RefCell::new(Allocation::new(limits));
+    let charge = |what: &str, n: u64| {
+        budget
+            .borrow_mut()
+            .charge(what, n)
+            .map_err(|e| e.to_string())
+    };
+    charge("the file", regular_file_len(path).map_err(err)?).map_err(err)?;
     let dir = path.parent().unwrap_or(Path::new("."));
+    let file = std::fs::File::open(path).map_err(|e| err(format!("cannot read: {e}")))?;
+    let mtl_error = RefCell::new(None);
+    let (models, materials) =
+        tobj::load_obj_buf(&mut std::io::BufReader::new(file), &opts, |name| {
+            let full = dir.join(name);
+            let checked = regular_file_len(&full)
+                .and_then(|n| charge(&format!("MTL file {}", name.display()), n));
+            match checked {
+                Ok(()) => tobj::load_mtl(&full),
+                Err(m) => {
+                    *mtl_error.borrow_mut() = Some(m);
+                    Err(tobj::LoadError::OpenFileFailed)
+                }
+            }
+        })
+        .map_err(|e| err(format!("invalid OBJ: {e}")))?;
+    let materials = materials.map_err(|e| {
+        err(match mtl_error.take() {
+            Some(m) => format!("cannot load its MTL: {m}"),
+            None => format!("cannot load its MTL: {e}"),
+        })
+    })?;
     let mut scene = Scene {
         name: path
             .file_stem()
@@ -39,8 +76,13 @@ pub fn load(path: impl AsRef<Path>) -> Result<Scene, Error> {
         let alpha = m.dissolve.unwrap_or(1.0);
         let base_color_texture = match &m.diffuse_texture {
             Some(name) => {
-                let mut t = Texture::load(dir.join(name), ColorSpace::Srgb)
+                let mut t = Texture::load_with_limits(dir.join(name), ColorSpace::Srgb, limits)
                     .map_err(|e| err(format!("material '{}': {e}", m.name)))?;
+                charge(
+                    &format!("material '{}': texture {name}", m.name),
+                    t.width() as u64 * t.height() as u64 * IMAGE_TEXEL_BYTES,
+                )
+                .map_err(err)?;
                 t.generate_mipmaps();
                 Some(TextureRef {
                     texture: Arc::new(t),
@@ -71,6 +113,16 @@ pub fn load(path: impl AsRef<Path>) -> Result<Scene, Error> {
     for model in models {
         let m = &model.mesh;
         let n = m.positions.len() / 3;
+        let what = format!("object '{}'", model.name);
+        limits
+            .check_vertices(&what, n as u64)
+            .and_then(|()| limits.check_indices(&what, m.indices.len() as u64))
+            .map_err(|e| err(e.to_string()))?;
+        charge(
+            &what,
+            n as u64 * MESH_VERTEX_BYTES + m.indices.len() as u64 * 4,
+        )
+        .map_err(err)?;
         let mut mesh = Mesh {
             positions: m
                 .positions

@@ -10,6 +10,7 @@ use crate::clip::{ClipPlanes, ClipVertex};
 use crate::error::{Error, Result};
 use crate::geometry::{strips_to_list, GeometryEmitter, GeometryInput, GeometryShader};
 use crate::input::{assemble, main_vertices, Assembled, Draw};
+use crate::limits::Limits;
 use crate::pipeline::{Pipeline, PrimitiveKind, Viewport, MAX_CLIP_DISTANCES, MAX_COLOR_TARGETS};
 use crate::raster::{
     rasterize, tile_origin, BackEnd, DepthCtx, RasterStats, TargetCtx, TileTargets,
@@ -170,6 +171,7 @@ impl DrawStats {
 /// ```
 pub struct Device {
     pool: rayon::ThreadPool,
+    limits: Limits,
 }
 
 impl Device {
@@ -183,7 +185,29 @@ impl Device {
                 threads,
                 message: e.to_string(),
             })?;
-        Ok(Device { pool })
+        Ok(Device {
+            pool,
+            limits: Limits::DEFAULT,
+        })
+    }
+
+    /// The same device with other caps on draws (vertex, index, instance counts): see
+    /// [`Limits`]. The default is [`Limits::DEFAULT`].
+    ///
+    /// ```
+    /// use protok::{Device, Limits};
+    /// let device = Device::new(1)?.with_limits(Limits { max_instances: 16, ..Limits::DEFAULT });
+    /// assert_eq!(device.limits().max_instances, 16);
+    /// # Ok::<(), protok::Error>(())
+    /// ```
+    pub fn with_limits(mut self, limits: Limits) -> Self {
+        self.limits = limits;
+        self
+    }
+
+    /// The caps every draw is checked against.
+    pub fn limits(&self) -> &Limits {
+        &self.limits
     }
 
     /// Number of worker threads.
@@ -200,7 +224,8 @@ impl Device {
     /// `pipeline`, with programs `vs` and `fs`, into `targets`.
     ///
     /// Errors (nothing is drawn): no or mismatched targets, an invalid viewport or scissor,
-    /// an index or range outside its buffer.
+    /// an index or range outside its buffer, a buffer or instance count past the device's
+    /// [`Limits`] ([`Error::LimitExceeded`] names the cap).
     /// Robust behaviour (documented, no error): primitives with a non-finite position are
     /// dropped; degenerate triangles draw nothing; vertices that do not complete a primitive
     /// are ignored; shader outputs beyond the bound targets are ignored, and targets beyond
@@ -344,6 +369,24 @@ impl Device {
         )
     }
 
+    /// The draw's buffers and work against the device's [`Limits`] (before anything is
+    /// allocated for it).
+    fn check_limits<V>(&self, draw: &Draw<V>) -> Result<()> {
+        let l = &self.limits;
+        l.check_vertices("draw: vertex buffer", draw.vertices.len() as u64)?;
+        let len = match &draw.indices {
+            Some(ix) => {
+                l.check_indices("draw: index buffer", ix.len() as u64)?;
+                ix.len()
+            }
+            None => draw.vertices.len(),
+        };
+        let elements = draw
+            .count
+            .map_or((len as u64).saturating_sub(draw.first as u64), u64::from);
+        l.check_draw(elements, draw.instance_count as u64)
+    }
+
     /// Every draw call: input assembly, vertex stage, then per instance group and batch the
     /// front end (geometry, stream output, clip, setup, binning) and the back end.
     #[allow(clippy::too_many_arguments)]
@@ -378,6 +421,7 @@ impl Device {
                 raster_ctx = Some((grid, setup, back_end::<FS>(t, pipeline, &vp)));
             }
         }
+        self.check_limits(draw)?;
         let asm = assemble(draw, pipeline.topology, pipeline.primitive_restart)?;
         let mut stats = DrawStats::default();
         if asm.is_empty() || draw.instance_count == 0 {

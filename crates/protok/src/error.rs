@@ -57,11 +57,13 @@ pub enum Error {
     /// The pipeline state is inconsistent with itself or the bound targets.
     #[error("pipeline: {0}")]
     InvalidState(String),
-    /// A limit of the device (allocation, count) was exceeded.
-    #[error("limit exceeded: {what} is {value}, the limit is {limit}")]
+    /// A cap of [`Limits`](crate::Limits) (or a fixed maximum of the device) was exceeded.
+    #[error("limit exceeded: {what}: {value} exceeds the limit {cap} = {limit}")]
     LimitExceeded {
-        /// What was counted.
-        what: &'static str,
+        /// What was counted, naming the object.
+        what: String,
+        /// The name of the cap (a field of `Limits`, or the fixed maximum).
+        cap: &'static str,
         /// The requested value.
         value: u64,
         /// The cap.

@@ -192,7 +192,8 @@ pub fn assemble<V>(draw: &Draw<V>, topology: Topology, restart: bool) -> Result<
             }
             if end > u32::MAX as usize {
                 return Err(Error::LimitExceeded {
-                    what: "vertex count",
+                    what: "draw: vertex count".into(),
+                    cap: "32-bit vertex ids",
                     value: end as u64,
                     limit: u32::MAX as u64,
                 });

@@ -94,7 +94,8 @@ impl<T: Copy> StreamBuffer<T> {
     pub fn new(capacity: usize) -> Result<Self> {
         if capacity > MAX_STREAM_RECORDS {
             return Err(Error::LimitExceeded {
-                what: "stream buffer capacity (records)",
+                what: "stream buffer capacity (records)".into(),
+                cap: "MAX_STREAM_RECORDS",
                 value: capacity as u64,
                 limit: MAX_STREAM_RECORDS as u64,
             });
@@ -102,7 +103,8 @@ impl<T: Copy> StreamBuffer<T> {
         let mut data = Vec::new();
         data.try_reserve_exact(capacity)
             .map_err(|_| Error::LimitExceeded {
-                what: "stream buffer allocation (bytes)",
+                what: "stream buffer allocation (bytes)".into(),
+                cap: "the allocator's maximum",
                 value: (capacity * std::mem::size_of::<T>()) as u64,
                 limit: isize::MAX as u64,
             })?;

@@ -6,6 +6,7 @@
 //! against the texture limits before any pixel is decoded, so a hostile file cannot make the
 //! loader allocate without bound.
 use crate::error::{Error, Result};
+use crate::limits::Limits;
 use crate::resources::format::{srgb_to_linear, ColorFormat};
 use crate::resources::texture::{Texture, MAX_TEXTURE_DIMENSION, MAX_TEXTURE_TEXELS};
 use std::path::Path;
@@ -26,7 +27,7 @@ fn io_err(path: &Path, message: impl std::fmt::Display) -> Error {
     }
 }
 
-fn check_size(path: &Path, w: u64, h: u64) -> Result<()> {
+fn check_size(path: &Path, w: u64, h: u64, limits: &Limits) -> Result<()> {
     if w == 0 || h == 0 || w > MAX_TEXTURE_DIMENSION as u64 || h > MAX_TEXTURE_DIMENSION as u64 {
         return Err(io_err(
             path,
@@ -39,7 +40,9 @@ fn check_size(path: &Path, w: u64, h: u64) -> Result<()> {
             format!("image is {w}x{h}, more than {MAX_TEXTURE_TEXELS} texels"),
         ));
     }
-    Ok(())
+    limits
+        .check_texture("image", w as u32, h as u32, 1)
+        .map_err(|e| io_err(path, e))
 }
 
 impl Texture {
@@ -52,16 +55,44 @@ impl Texture {
     /// # Ok::<(), protok::Error>(())
     /// ```
     pub fn load(path: impl AsRef<Path>, space: ColorSpace) -> Result<Texture> {
+        Texture::load_with_limits(path, space, &Limits::DEFAULT)
+    }
+
+    /// [`Texture::load`] with caps other than [`Limits::DEFAULT`]: the file's size is
+    /// checked against `max_allocation` before it is read, the image's size against
+    /// `max_texture_dimension` and `max_texture_texels` before it is decoded.
+    ///
+    /// ```no_run
+    /// use protok::{ColorSpace, Limits, Texture};
+    /// let thumbnails = Limits { max_texture_dimension: 4096, ..Limits::DEFAULT };
+    /// let t = Texture::load_with_limits("upload.png", ColorSpace::Srgb, &thumbnails)?;
+    /// # Ok::<(), protok::Error>(())
+    /// ```
+    pub fn load_with_limits(
+        path: impl AsRef<Path>,
+        space: ColorSpace,
+        limits: &Limits,
+    ) -> Result<Texture> {
         let path = path.as_ref();
+        let len = std::fs::metadata(path)
+            .map_err(|e| io_err(path, format!("cannot read: {e}")))?
+            .len();
+        Limits::check(
+            "file size (bytes)",
+            "max_allocation",
+            len,
+            limits.max_allocation,
+        )
+        .map_err(|e| io_err(path, e))?;
         let is_exr = path
             .extension()
             .and_then(|e| e.to_str())
             .is_some_and(|e| e.eq_ignore_ascii_case("exr"));
         if is_exr {
-            return load_exr(path);
+            return load_exr(path, limits);
         }
         let bytes = std::fs::read(path).map_err(|e| io_err(path, format!("cannot read: {e}")))?;
-        Texture::decode(&bytes, space).map_err(|e| match e {
+        Texture::decode_with_limits(&bytes, space, limits).map_err(|e| match e {
             Error::Io { message, .. } => io_err(path, message),
             other => other,
         })
@@ -69,6 +100,12 @@ impl Texture {
 
     /// Decodes an image file held in memory (PNG, JPEG or Radiance HDR, by content).
     pub fn decode(bytes: &[u8], space: ColorSpace) -> Result<Texture> {
+        Texture::decode_with_limits(bytes, space, &Limits::DEFAULT)
+    }
+
+    /// [`Texture::decode`] with caps other than [`Limits::DEFAULT`] (the image's size is
+    /// checked from its header, before any pixel is decoded).
+    pub fn decode_with_limits(bytes: &[u8], space: ColorSpace, limits: &Limits) -> Result<Texture> {
         let here = Path::new("<memory>");
         let reader = image::ImageReader::new(std::io::Cursor::new(bytes))
             .with_guessed_format()
@@ -90,7 +127,7 @@ impl Texture {
         let (w, h) = reader
             .into_dimensions()
             .map_err(|e| io_err(here, format!("cannot read the image header: {e}")))?;
-        check_size(here, w as u64, h as u64)?;
+        check_size(here, w as u64, h as u64, limits)?;
         let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes))
             .with_guessed_format()
             .map_err(|e| io_err(here, format!("cannot read: {e}")))?;
@@ -142,7 +179,7 @@ impl Texture {
     }
 }
 
-fn load_exr(path: &Path) -> Result<Texture> {
+fn load_exr(path: &Path, limits: &Limits) -> Result<Texture> {
     use exr::prelude::*;
     let meta = exr::meta::MetaData::read_from_file(path, false)
         .map_err(|e| io_err(path, format!("cannot read the EXR header: {e}")))?;
@@ -151,7 +188,7 @@ fn load_exr(path: &Path) -> Result<Texture> {
         .first()
         .ok_or_else(|| io_err(path, "EXR file has no layer"))?;
     let size = header.layer_size;
-    check_size(path, size.width() as u64, size.height() as u64)?;
+    check_size(path, size.width() as u64, size.height() as u64, limits)?;
     let image = read_first_rgba_layer_from_file(
         path,
         |res, _| (vec![0f32; res.width() * res.height() * 4], res.width()),
@@ -221,6 +258,58 @@ mod tests {
         png.extend_from_slice(&crc32(b"IEND").to_be_bytes());
         let e = Texture::decode(&png, ColorSpace::Srgb).unwrap_err();
         assert!(e.to_string().contains("100000x100000"), "{e}");
+    }
+
+    #[test]
+    fn images_past_the_caps_are_refused_naming_the_cap() {
+        let dir = std::env::temp_dir().join(format!("protok-limits-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("wide.png");
+        image::save_buffer(&p, &[0u8; 64 * 4 * 4], 64, 4, image::ColorType::Rgba8).unwrap();
+        let len = std::fs::metadata(&p).unwrap().len();
+        assert!(Texture::load(&p, ColorSpace::Srgb).is_ok());
+        let side = Limits {
+            max_texture_dimension: 63,
+            ..Limits::DEFAULT
+        };
+        let e = Texture::load_with_limits(&p, ColorSpace::Srgb, &side).unwrap_err();
+        let m = e.to_string();
+        assert!(
+            m.contains("wide.png") && m.contains("max_texture_dimension = 63"),
+            "{m}"
+        );
+        assert!(m.contains("64x4"), "{m}");
+        let texels = Limits {
+            max_texture_texels: 255,
+            ..Limits::DEFAULT
+        };
+        let m = Texture::load_with_limits(&p, ColorSpace::Srgb, &texels)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            m.contains("max_texture_texels = 255") && m.contains(": 256 "),
+            "{m}"
+        );
+        let bytes = Limits {
+            max_allocation: len - 1,
+            ..Limits::DEFAULT
+        };
+        let m = Texture::load_with_limits(&p, ColorSpace::Srgb, &bytes)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            m.contains("max_allocation") && m.contains(&len.to_string()),
+            "{m}"
+        );
+        // Exactly at the caps is allowed.
+        let exact = Limits {
+            max_texture_dimension: 64,
+            max_texture_texels: 256,
+            max_allocation: len,
+            ..Limits::DEFAULT
+        };
+        assert!(Texture::load_with_limits(&p, ColorSpace::Srgb, &exact).is_ok());
+        std::fs::remove_dir_all(&dir).ok();
     }
 
     fn crc32(data: &[u8]) -> u32 {

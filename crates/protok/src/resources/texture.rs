@@ -131,7 +131,8 @@ fn check_dims(kind: TextureKind, width: u32, height: u32, depth: u32) -> Result<
     let texels = width as u64 * height as u64 * depth as u64;
     if texels > MAX_TEXTURE_TEXELS {
         return Err(Error::LimitExceeded {
-            what: "texture texels",
+            what: format!("texture {width}x{height}x{depth}: texels"),
+            cap: "MAX_TEXTURE_TEXELS",
             value: texels,
             limit: MAX_TEXTURE_TEXELS,
         });
@@ -540,7 +541,7 @@ mod tests {
         let faces: [Vec<u8>; 6] = std::array::from_fn(|_| vec![0u8; 4 * 2]);
         assert!(Texture::new_cube(2, ColorFormat::R8Unorm, faces).is_err());
         let e = Texture::new_3d(16_384, 16_384, 16, ColorFormat::R8Unorm, vec![]).unwrap_err();
-        assert!(e.to_string().contains("texture texels"), "{e}");
+        assert!(e.to_string().contains("MAX_TEXTURE_TEXELS"), "{e}");
     }
 
     #[test]

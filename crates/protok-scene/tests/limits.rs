@@ -1,0 +1,249 @@
+//! The loaders' caps ([`protok::Limits`]): each one refuses a file past it with an error that
+//! names the file, the object and the cap, exactly at the cap the file loads, and references
+//! to devices or unreadable URIs are errors, never reads without end or panics.
+use base64::Engine;
+use protok::Limits;
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+
+struct TempDir(PathBuf);
+
+impl TempDir {
+    fn new(name: &str) -> TempDir {
+        let p =
+            std::env::temp_dir().join(format!("protok-scene-limits-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&p);
+        std::fs::create_dir_all(&p).unwrap();
+        TempDir(p)
+    }
+    fn path(&self, file: &str) -> PathBuf {
+        self.0.join(file)
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn b64(data: &[u8]) -> String {
+    base64::engine::general_purpose::STANDARD.encode(data)
+}
+
+/// A 64x4 RGBA PNG.
+fn png_64x4() -> Vec<u8> {
+    let img = image::RgbaImage::from_pixel(64, 4, image::Rgba([200, 100, 50, 255]));
+    let mut out = std::io::Cursor::new(Vec::new());
+    image::DynamicImage::ImageRgba8(img)
+        .write_to(&mut out, image::ImageFormat::Png)
+        .unwrap();
+    out.into_inner()
+}
+
+/// One textured triangle (3 vertices, no index buffer) whose buffer is `buffer_uri` (a data
+/// URI of the real data when `None`) and whose base colour texture is a 64x4 PNG.
+fn triangle_gltf(buffer_uri: Option<&str>) -> Value {
+    let mut bytes = Vec::new();
+    for p in [[0.0f32, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]] {
+        for c in p {
+            bytes.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    for uv in [[0.0f32, 0.0], [1.0, 0.0], [0.0, 1.0]] {
+        for c in uv {
+            bytes.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    let uri = buffer_uri
+        .map(str::to_string)
+        .unwrap_or_else(|| format!("data:application/octet-stream;base64,{}", b64(&bytes)));
+    json!({
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": [{"mesh": 0}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "TEXCOORD_0": 1}, "material": 0}]}],
+        "materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}],
+        "textures": [{"source": 0}],
+        "images": [{"uri": format!("data:image/png;base64,{}", b64(&png_64x4()))}],
+        "buffers": [{"byteLength": bytes.len(), "uri": uri}],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": 36},
+            {"buffer": 0, "byteOffset": 36, "byteLength": 24}
+        ],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+             "min": [0.0, 0.0, 0.0], "max": [1.0, 1.0, 0.0]},
+            {"bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC2"}
+        ]
+    })
+}
+
+fn write(dir: &TempDir, name: &str, doc: &Value) -> PathBuf {
+    let p = dir.path(name);
+    std::fs::write(&p, serde_json::to_vec_pretty(doc).unwrap()).unwrap();
+    p
+}
+
+fn gltf_error(path: &Path, limits: &Limits) -> String {
+    match protok_scene::gltf::load_with_limits(path, limits) {
+        Ok(_) => panic!("{} loaded under {limits:?}", path.display()),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn gltf_caps_refuse_with_the_cap_named_and_allow_exactly_the_cap() {
+    let dir = TempDir::new("gltf");
+    let p = write(&dir, "tri.gltf", &triangle_gltf(None));
+    let scene = protok_scene::gltf::load(&p).unwrap();
+    assert_eq!(scene.instances.len(), 1);
+    let file_len = std::fs::metadata(&p).unwrap().len();
+    let cases: [(Limits, &[&str]); 5] = [
+        (
+            Limits {
+                max_texture_dimension: 63,
+                ..Limits::DEFAULT
+            },
+            &["image 0", "64x4", "max_texture_dimension = 63"],
+        ),
+        (
+            Limits {
+                max_texture_texels: 255,
+                ..Limits::DEFAULT
+            },
+            &["image 0", "max_texture_texels = 255"],
+        ),
+        (
+            Limits {
+                max_vertices: 2,
+                ..Limits::DEFAULT
+            },
+            &["mesh 0", "primitive 0", "max_vertices = 2"],
+        ),
+        (
+            Limits {
+                max_indices: 2,
+                ..Limits::DEFAULT
+            },
+            &["mesh 0", "max_indices = 2"],
+        ),
+        (
+            Limits {
+                max_allocation: file_len - 1,
+                ..Limits::DEFAULT
+            },
+            &["the file", "max_allocation"],
+        ),
+    ];
+    for (limits, words) in cases {
+        let e = gltf_error(&p, &limits);
+        assert!(e.contains("tri.gltf"), "{e}");
+        for w in words {
+            assert!(e.contains(w), "expected '{w}' in: {e}");
+        }
+    }
+    // The image's decoded size (16 bytes a texel charged) is what passes the cap here.
+    let e = gltf_error(
+        &p,
+        &Limits {
+            max_allocation: file_len + 60 + 64 * 4 * 16 - 1,
+            ..Limits::DEFAULT
+        },
+    );
+    assert!(e.contains("image 0") && e.contains("max_allocation"), "{e}");
+    // Exactly at every cap it loads.
+    let exact = Limits {
+        max_texture_dimension: 64,
+        max_texture_texels: 256,
+        max_vertices: 3,
+        max_indices: 3,
+        ..Limits::DEFAULT
+    };
+    assert!(protok_scene::gltf::load_with_limits(&p, &exact).is_ok());
+}
+
+#[test]
+fn gltf_references_to_devices_and_unreadable_uris_are_errors() {
+    let dir = TempDir::new("uris");
+    let cases = [
+        ("file:///dev/zero", "not a regular file"),
+        ("zero.bin", "cannot read"),
+        ("%FF%FE.bin", "invalid percent-encoding"),
+        ("%4", "invalid percent-encoding"),
+        ("http://example.com/b.bin", "unsupported scheme"),
+    ];
+    for (i, (uri, want)) in cases.iter().enumerate() {
+        let p = write(&dir, &format!("u{i}.gltf"), &triangle_gltf(Some(uri)));
+        let e = gltf_error(&p, &Limits::DEFAULT);
+        assert!(e.contains("buffer 0") && e.contains(want), "{uri}: {e}");
+    }
+    // A folder named as a buffer is not read either.
+    std::fs::create_dir_all(dir.path("sub.bin")).unwrap();
+    let p = write(&dir, "dir.gltf", &triangle_gltf(Some("sub.bin")));
+    let e = gltf_error(&p, &Limits::DEFAULT);
+    assert!(e.contains("not a regular file"), "{e}");
+}
+
+#[test]
+fn obj_caps_and_mtl_references() {
+    let dir = TempDir::new("obj");
+    let obj = "o quad\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n";
+    let p = dir.path("quad.obj");
+    std::fs::write(&p, obj).unwrap();
+    assert!(protok_scene::obj::load(&p).is_ok());
+    let err = |limits: &Limits| match protok_scene::obj::load_with_limits(&p, limits) {
+        Ok(_) => panic!("loaded under {limits:?}"),
+        Err(e) => e.to_string(),
+    };
+    let e = err(&Limits {
+        max_vertices: 3,
+        ..Limits::DEFAULT
+    });
+    assert!(
+        e.contains("quad.obj") && e.contains("object 'quad'") && e.contains("max_vertices = 3"),
+        "{e}"
+    );
+    let e = err(&Limits {
+        max_indices: 5,
+        ..Limits::DEFAULT
+    });
+    assert!(e.contains("max_indices = 5") && e.contains(": 6 "), "{e}");
+    let e = err(&Limits {
+        max_allocation: obj.len() as u64 - 1,
+        ..Limits::DEFAULT
+    });
+    assert!(e.contains("max_allocation"), "{e}");
+    let exact = Limits {
+        max_vertices: 4,
+        max_indices: 6,
+        ..Limits::DEFAULT
+    };
+    assert!(protok_scene::obj::load_with_limits(&p, &exact).is_ok());
+
+    // An MTL library that is a device is refused, not read to its end.
+    let q = dir.path("dev.obj");
+    std::fs::write(&q, format!("mtllib /dev/zero\n{obj}")).unwrap();
+    let e = protok_scene::obj::load(&q).unwrap_err().to_string();
+    assert!(e.contains("MTL") && e.contains("not a regular file"), "{e}");
+    // A texture past the texture caps is refused from its header.
+    std::fs::write(dir.path("wide.png"), png_64x4()).unwrap();
+    std::fs::write(dir.path("m.mtl"), "newmtl m\nKd 1 1 1\nmap_Kd wide.png\n").unwrap();
+    let r = dir.path("tex.obj");
+    std::fs::write(&r, format!("mtllib m.mtl\nusemtl m\n{obj}")).unwrap();
+    assert!(protok_scene::obj::load(&r).is_ok());
+    let e = protok_scene::obj::load_with_limits(
+        &r,
+        &Limits {
+            max_texture_dimension: 32,
+            ..Limits::DEFAULT
+        },
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("material 'm'") && e.contains("max_texture_dimension = 32"),
+        "{e}"
+    );
+}

@@ -90,9 +90,9 @@ fn render(input: &Input, device: &Device, verts: &[V]) -> (Result<DrawStats>, Ve
     p.topology = TOPOLOGIES[input.topology as usize % TOPOLOGIES.len()];
     p.raster.cull = [CullMode::None, CullMode::Back, CullMode::Front][input.cull as usize % 3];
     p.raster.front_face = if input.front_ccw {
-        FrontFace::CounterClockwise
+        FrontFace::Ccw
     } else {
-        FrontFace::Clockwise
+        FrontFace::Cw
     };
     p.raster.point_size = input.point_size as f32 / 16.0;
     p.raster.line_width = input.line_width as f32 / 16.0;
@@ -120,10 +120,11 @@ fn render(input: &Input, device: &Device, verts: &[V]) -> (Result<DrawStats>, Ve
         _ => Some(BlendState::ADDITIVE),
     };
     let mut draw = Draw::new(verts).instances(input.instances as u32 % 5);
-    let indices: Option<Vec<u32>> = input
-        .indices
-        .as_ref()
-        .map(|ix| ix.iter().map(|&i| if i == 0xFFFF { u32::MAX } else { i as u32 }).collect());
+    let indices: Option<Vec<u32>> = input.indices.as_ref().map(|ix| {
+        ix.iter()
+            .map(|&i| if i == 0xFFFF { u32::MAX } else { i as u32 })
+            .collect()
+    });
     if let Some(ix) = &indices {
         draw = draw.indexed(Indices::U32(ix));
         draw.base_vertex = input.base_vertex as i32;
@@ -156,21 +157,31 @@ fuzz_target!(|input: Input| {
     let [one, two] = devices();
     let (r1, c1, d1) = render(&input, one, &verts);
     let (r2, c2, d2) = render(&input, two, &verts);
-    assert_eq!(r1.is_ok(), r2.is_ok(), "the same draw fails on one device only");
+    assert_eq!(
+        r1.is_ok(),
+        r2.is_ok(),
+        "the same draw fails on one device only"
+    );
     assert!(c1 == c2, "colour differs between 1 and 2 workers");
     assert!(
-        d1.iter().map(|z| z.to_bits()).eq(d2.iter().map(|z| z.to_bits())),
+        d1.iter()
+            .map(|z| z.to_bits())
+            .eq(d2.iter().map(|z| z.to_bits())),
         "depth differs between 1 and 2 workers"
     );
     let (w, h) = (input.width as u32 % 96 + 1, input.height as u32 % 96 + 1);
     let (clear_c, clear_d) = {
-        let mut t = ColorTarget::new(1, 1, FORMATS[input.color_format as usize % FORMATS.len()]).unwrap();
+        let mut t =
+            ColorTarget::new(1, 1, FORMATS[input.color_format as usize % FORMATS.len()]).unwrap();
         t.clear(Vec4::new(0.25, 0.5, 0.75, 1.0));
         (t.read_rgba8(), 1.0f32)
     };
     let inside = |x: u32, y: u32| {
         input.scissor.is_none_or(|(sx, sy, sw, sh)| {
-            x >= sx as u32 && y >= sy as u32 && x < sx as u32 + sw as u32 && y < sy as u32 + sh as u32
+            x >= sx as u32
+                && y >= sy as u32
+                && x < sx as u32 + sw as u32
+                && y < sy as u32 + sh as u32
         })
     };
     for y in 0..h {
@@ -178,7 +189,10 @@ fuzz_target!(|input: Input| {
             let i = (y * w + x) as usize;
             let untouched = c1[i * 4..i * 4 + 4] == clear_c[..] && d1[i] == clear_d;
             if r1.is_err() || !inside(x, y) {
-                assert!(untouched, "pixel {x},{y} written outside the scissor or by a failed draw");
+                assert!(
+                    untouched,
+                    "pixel {x},{y} written outside the scissor or by a failed draw"
+                );
             }
         }
     }

@@ -18,7 +18,8 @@ fuzz_target!(|data: &[u8]| {
         t.generate_mipmaps();
         for uv in [Vec2::ZERO, Vec2::splat(0.5), Vec2::new(1.7, -0.3)] {
             let _ = Sampler::TRILINEAR.sample_level(&t, uv, 0.5);
-            let _ = Sampler::TRILINEAR.sample_grad(&t, uv, Vec2::new(0.3, 0.0), Vec2::new(0.0, 0.01));
+            let _ =
+                Sampler::TRILINEAR.sample_grad(&t, uv, Vec2::new(0.3, 0.0), Vec2::new(0.0, 0.01));
         }
     }
 });

@@ -191,8 +191,9 @@ fn import(path: &Path, limits: &Limits, budget: &mut Allocation) -> Result<Impor
     let len = regular_file_len(path)?;
     budget.charge("the file", len).map_err(e)?;
     let bytes = std::fs::read(path).map_err(|e| format!("cannot read: {e}"))?;
-    let gltf::Gltf { document, blob } =
-        gltf::Gltf::from_slice(&bytes).map_err(|e| format!("invalid glTF: {e}"))?;
+    // The crate's validation can panic on a dangling accessor index (found by the `gltf`
+    // fuzz target): guarded like the other import steps.
+    let gltf::Gltf { document, blob } = guarded("document", || gltf::Gltf::from_slice(&bytes))?;
     drop(bytes);
     let base = path.parent().unwrap_or(Path::new("."));
     for b in document.buffers() {

@@ -247,3 +247,27 @@ fn obj_caps_and_mtl_references() {
         "{e}"
     );
 }
+
+/// Found by the `gltf` fuzz target: a primitive whose POSITION names an accessor that does
+/// not exist made the `gltf` crate's validation index out of bounds (a panic); now an error.
+#[test]
+fn a_dangling_accessor_index_is_an_error_not_a_panic() {
+    let dir = TempDir::new("dangling");
+    let doc = json!({
+        "asset": {"version": "2.0"},
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}]
+    });
+    let p = write(&dir, "dangling.gltf", &doc);
+    let e = gltf_error(&p, &Limits::DEFAULT);
+    assert!(
+        e.contains("dangling.gltf") && e.contains("invalid glTF"),
+        "{e}"
+    );
+    // The fuzzer's own input, kept in fuzz/regressions.
+    let crash = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fuzz/regressions/gltf/crash-ff36841cc9128cb6c06abeec58245994da81ec6d");
+    let q = dir.path("crash.gltf");
+    std::fs::copy(&crash, &q).unwrap();
+    let e = gltf_error(&q, &Limits::DEFAULT);
+    assert!(e.contains("invalid glTF"), "{e}");
+}

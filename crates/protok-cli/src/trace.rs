@@ -177,17 +177,9 @@ impl Trace {
     /// is read, then as [`Trace::parse_with_limits`].
     pub fn load_with_limits(path: &Path, limits: &Limits) -> R<Trace> {
         let at = |e: String| TraceError(format!("{}: {e}", path.display()));
-        let meta = std::fs::metadata(path).map_err(|e| at(format!("cannot read: {e}")))?;
-        if !meta.is_file() {
-            return Err(at("not a regular file".into()));
-        }
-        Limits::check(
-            "file size (bytes)",
-            "max_allocation",
-            meta.len(),
-            limits.max_allocation,
-        )
-        .map_err(|e| at(e.to_string()))?;
+        limits
+            .check_file(path)
+            .map_err(|e| TraceError(e.to_string()))?;
         let text = std::fs::read_to_string(path).map_err(|e| at(format!("cannot read: {e}")))?;
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         Trace::parse_with_limits(&text, &dir, limits).map_err(|e| at(e.0))
@@ -289,17 +281,11 @@ impl Trace {
 /// A texture file, its size checked against `limits` from its header before it is decoded
 /// (and the decoder capped as well).
 fn load_png(path: &Path, limits: &Limits) -> Result<image::DynamicImage, String> {
-    let meta = std::fs::metadata(path).map_err(|e| e.to_string())?;
-    if !meta.is_file() {
-        return Err("not a regular file".into());
-    }
-    Limits::check(
-        "file size (bytes)",
-        "max_allocation",
-        meta.len(),
-        limits.max_allocation,
-    )
-    .map_err(|e| e.to_string())?;
+    // The caller names the file: only the reason here.
+    limits.check_file(path).map_err(|e| match e {
+        protok::Error::Io { message, .. } => message,
+        other => other.to_string(),
+    })?;
     let open = || {
         image::ImageReader::open(path)
             .and_then(|r| r.with_guessed_format())

@@ -184,24 +184,25 @@ pub fn load_effect(path: impl AsRef<Path>, registry: &Registry) -> Result<Effect
 /// Effect files (and their includes) are text of a few kilobytes: anything larger than
 /// [`MAX_EFFECT_FILE_BYTES`], or not a regular file, is refused before it is read.
 pub(crate) fn check_effect_file(path: &Path) -> Result<()> {
-    let meta = std::fs::metadata(path).map_err(|source| Error::Io {
-        file: path.to_path_buf(),
-        source,
-    })?;
-    let bad = |why: String| Error::Io {
-        file: path.to_path_buf(),
-        source: std::io::Error::new(std::io::ErrorKind::InvalidInput, why),
+    let limits = protok::Limits {
+        max_allocation: MAX_EFFECT_FILE_BYTES,
+        ..protok::Limits::DEFAULT
     };
-    if !meta.is_file() {
-        return Err(bad("not a regular file".into()));
-    }
-    protok::Limits::check(
-        "effect file size (bytes)",
-        "MAX_EFFECT_FILE_BYTES",
-        meta.len(),
-        MAX_EFFECT_FILE_BYTES,
-    )
-    .map_err(|e| bad(e.to_string()))
+    limits.check_file(path).map(drop).map_err(|e| {
+        // The message names the file already: only the reason goes into the source.
+        let why = match e {
+            protok::Error::Io { message, .. } => message,
+            other => other.to_string(),
+        };
+        let why = why
+            .strip_prefix("cannot read: ")
+            .unwrap_or(&why)
+            .to_string();
+        Error::Io {
+            file: path.to_path_buf(),
+            source: std::io::Error::other(why),
+        }
+    })
 }
 
 /// The largest effect file (or included file) protok reads: 4 MiB.

@@ -20,12 +20,20 @@ pub enum Error {
     Unknown(String),
 }
 
-/// The size of a regular file; devices, pipes and folders are refused (a reference to
-/// `/dev/zero` in a scene file must not be read to its end).
-pub(crate) fn regular_file_len(path: &std::path::Path) -> Result<u64, String> {
-    let m = std::fs::metadata(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
-    if !m.is_file() {
-        return Err(format!("{}: not a regular file", path.display()));
-    }
-    Ok(m.len())
+/// The size of a regular file within `limits.max_allocation` ([`protok::Limits::check_file`]);
+/// devices, pipes and folders are refused (a reference to `/dev/zero` in a scene file must
+/// not be read to its end). The message gives the reason only: the caller names the file.
+pub(crate) fn file_len(limits: &protok::Limits, path: &std::path::Path) -> Result<u64, String> {
+    limits.check_file(path).map_err(|e| match e {
+        protok::Error::Io { message, .. } => message,
+        other => other.to_string(),
+    })
+}
+
+/// [`file_len`] of a file a scene refers to, its message naming that file.
+pub(crate) fn referenced_file_len(
+    limits: &protok::Limits,
+    path: &std::path::Path,
+) -> Result<u64, String> {
+    file_len(limits, path).map_err(|m| format!("{}: {m}", path.display()))
 }

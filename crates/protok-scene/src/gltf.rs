@@ -3,7 +3,7 @@
 //! KHR_lights_punctual, KHR_texture_transform and KHR_materials_unlit extensions.
 //!
 //! Stage: set-up. Errors name the file and the object at fault.
-use crate::error::{regular_file_len, Error};
+use crate::error::{file_len, referenced_file_len, Error};
 use crate::mesh::Mesh;
 use crate::scene::{
     AlphaMode, Camera, Light, LightKind, Material, Projection, Scene, TextureRef, UvTransform,
@@ -188,12 +188,19 @@ type Imported = (
 /// their end and decodes images of any size).
 fn import(path: &Path, limits: &Limits, budget: &mut Allocation) -> Result<Imported, String> {
     let e = |e: protok::Error| e.to_string();
-    let len = regular_file_len(path)?;
+    let len = file_len(limits, path)?;
     budget.charge("the file", len).map_err(e)?;
     let bytes = std::fs::read(path).map_err(|e| format!("cannot read: {e}"))?;
-    // The crate's validation can panic on a dangling accessor index (found by the `gltf`
-    // fuzz target): guarded like the other import steps.
-    let gltf::Gltf { document, blob } = guarded("document", || gltf::Gltf::from_slice(&bytes))?;
+    // The crate's validation indexes the accessors by each primitive's POSITION attribute
+    // without a bounds check (found by the `gltf` fuzz target): those indices are checked
+    // here, between parsing and validation, and both stay guarded like the other steps.
+    let gltf::Gltf { document, blob } = guarded("document", || {
+        gltf::Gltf::from_slice_without_validation(&bytes)
+    })?;
+    check_position_accessors(document.as_json())?;
+    let document = guarded("document", || {
+        gltf::Document::from_json(document.into_json())
+    })?;
     drop(bytes);
     let base = path.parent().unwrap_or(Path::new("."));
     for b in document.buffers() {
@@ -201,7 +208,9 @@ fn import(path: &Path, limits: &Limits, budget: &mut Allocation) -> Result<Impor
         if let gltf::buffer::Source::Uri(uri) = b.source() {
             let n = match resolve_uri(base, uri).map_err(|m| format!("{what}: {m}"))? {
                 Resolved::Data(payload) => payload.len() as u64 / 4 * 3,
-                Resolved::File(p) => regular_file_len(&p).map_err(|m| format!("{what}: {m}"))?,
+                Resolved::File(p) => {
+                    referenced_file_len(limits, &p).map_err(|m| format!("{what}: {m}"))?
+                }
             };
             budget.charge(&what, n).map_err(e)?;
         }
@@ -211,7 +220,8 @@ fn import(path: &Path, limits: &Limits, budget: &mut Allocation) -> Result<Impor
     })?;
     for img in document.images() {
         let what = format!("image {}", img.index());
-        let (w, h) = image_size(&img, base, &buffers).map_err(|m| format!("{what}: {m}"))?;
+        let (w, h) =
+            image_size(&img, base, &buffers, limits).map_err(|m| format!("{what}: {m}"))?;
         limits.check_texture(&what, w, h, 1).map_err(e)?;
         budget
             .charge(
@@ -293,11 +303,34 @@ fn header_size(bytes: &[u8]) -> Result<(u32, u32), String> {
         .map_err(|e| format!("cannot read the image header: {e}"))
 }
 
+/// Every primitive's POSITION attribute names an accessor that exists (the one index the
+/// gltf crate's validation reads unchecked).
+fn check_position_accessors(root: &gltf::json::Root) -> Result<(), String> {
+    use gltf::json::validation::Checked;
+    let n = root.accessors.len();
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, prim) in mesh.primitives.iter().enumerate() {
+            let position = Checked::Valid(gltf::json::mesh::Semantic::Positions);
+            if let Some(a) = prim.attributes.get(&position) {
+                if a.value() >= n {
+                    return Err(format!(
+                        "invalid glTF: mesh {m} primitive {p}: POSITION names accessor {}, \
+                         the file has {n}",
+                        a.value()
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 /// An image's width and height from its header (nothing is decoded).
 fn image_size(
     img: &gltf::Image,
     base: &Path,
     buffers: &[gltf::buffer::Data],
+    limits: &Limits,
 ) -> Result<(u32, u32), String> {
     match img.source() {
         gltf::image::Source::View { view, .. } => {
@@ -328,7 +361,7 @@ fn image_size(
                 header_size(&bytes)
             }
             Resolved::File(p) => {
-                regular_file_len(&p)?;
+                referenced_file_len(limits, &p)?;
                 image::ImageReader::open(&p)
                     .map_err(|e| format!("{}: cannot read: {e}", p.display()))?
                     .with_guessed_format()

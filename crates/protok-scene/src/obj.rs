@@ -2,7 +2,7 @@
 //!
 //! Stage: set-up. Faces are triangulated; MTL diffuse colour and map become the base colour,
 //! `Ns` (specular exponent) becomes roughness, `d` below 1 makes the material blended.
-use crate::error::{regular_file_len, Error};
+use crate::error::{file_len, referenced_file_len, Error};
 use crate::gltf::{IMAGE_TEXEL_BYTES, MESH_VERTEX_BYTES};
 use crate::mesh::Mesh;
 use crate::scene::{AlphaMode, Material, Scene, TextureRef, UvTransform};
@@ -39,14 +39,14 @@ pub fn load_with_limits(path: impl AsRef<Path>, limits: &Limits) -> Result<Scene
             .charge(what, n)
             .map_err(|e| e.to_string())
     };
-    charge("the file", regular_file_len(path).map_err(err)?).map_err(err)?;
+    charge("the file", file_len(limits, path).map_err(err)?).map_err(err)?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let file = std::fs::File::open(path).map_err(|e| err(format!("cannot read: {e}")))?;
     let mtl_error = RefCell::new(None);
     let (models, materials) =
         tobj::load_obj_buf(&mut std::io::BufReader::new(file), &opts, |name| {
             let full = dir.join(name);
-            let checked = regular_file_len(&full)
+            let checked = referenced_file_len(limits, &full)
                 .and_then(|n| charge(&format!("MTL file {}", name.display()), n));
             match checked {
                 Ok(()) => tobj::load_mtl(&full),

@@ -134,7 +134,7 @@ fn gltf_caps_refuse_with_the_cap_named_and_allow_exactly_the_cap() {
                 max_allocation: file_len - 1,
                 ..Limits::DEFAULT
             },
-            &["the file", "max_allocation"],
+            &["file size (bytes): ", "max_allocation"],
         ),
     ];
     for (limits, words) in cases {
@@ -259,8 +259,11 @@ fn a_dangling_accessor_index_is_an_error_not_a_panic() {
     });
     let p = write(&dir, "dangling.gltf", &doc);
     let e = gltf_error(&p, &Limits::DEFAULT);
+    // Checked before the crate's validation (which would panic), so the message names the
+    // index rather than reporting caught malformed data.
     assert!(
-        e.contains("dangling.gltf") && e.contains("invalid glTF"),
+        e.contains("dangling.gltf")
+            && e.contains("mesh 0 primitive 0: POSITION names accessor 0, the file has 0"),
         "{e}"
     );
     // The fuzzer's own input, kept in fuzz/regressions.
@@ -269,5 +272,8 @@ fn a_dangling_accessor_index_is_an_error_not_a_panic() {
     let q = dir.path("crash.gltf");
     std::fs::copy(&crash, &q).unwrap();
     let e = gltf_error(&q, &Limits::DEFAULT);
-    assert!(e.contains("invalid glTF"), "{e}");
+    assert!(
+        e.contains("invalid glTF") && !e.contains("malformed document"),
+        "{e}"
+    );
 }

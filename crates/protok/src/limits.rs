@@ -92,6 +92,35 @@ impl Limits {
         Ok(())
     }
 
+    /// The size in bytes of the file at `path`, checked before anything reads it: it must be
+    /// a regular file (a device such as `/dev/zero`, a pipe or a folder named where a file is
+    /// expected is refused, since reading it may never end) and no larger than
+    /// `max_allocation`. Every protok loader calls this first.
+    ///
+    /// ```
+    /// use protok::Limits;
+    /// let err = Limits::DEFAULT.check_file(std::path::Path::new("/dev/zero")).unwrap_err();
+    /// assert!(err.to_string().contains("not a regular file"), "{err}");
+    /// ```
+    pub fn check_file(&self, path: &std::path::Path) -> Result<u64> {
+        let io = |message: String| Error::Io {
+            path: path.display().to_string(),
+            message,
+        };
+        let meta = std::fs::metadata(path).map_err(|e| io(format!("cannot read: {e}")))?;
+        if !meta.is_file() {
+            return Err(io("not a regular file".into()));
+        }
+        Limits::check(
+            "file size (bytes)",
+            "max_allocation",
+            meta.len(),
+            self.max_allocation,
+        )
+        .map_err(|e| io(e.to_string()))?;
+        Ok(meta.len())
+    }
+
     /// A texture (or an image to decode into one) of `width` x `height` x `depth` (depth or
     /// layers; 1 for 2D) against `max_texture_dimension` and `max_texture_texels`.
     pub fn check_texture(&self, what: &str, width: u32, height: u32, depth: u32) -> Result<()> {

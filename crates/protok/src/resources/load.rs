@@ -74,16 +74,7 @@ impl Texture {
         limits: &Limits,
     ) -> Result<Texture> {
         let path = path.as_ref();
-        let len = std::fs::metadata(path)
-            .map_err(|e| io_err(path, format!("cannot read: {e}")))?
-            .len();
-        Limits::check(
-            "file size (bytes)",
-            "max_allocation",
-            len,
-            limits.max_allocation,
-        )
-        .map_err(|e| io_err(path, e))?;
+        limits.check_file(path)?;
         let is_exr = path
             .extension()
             .and_then(|e| e.to_str())
@@ -310,6 +301,29 @@ mod tests {
         };
         assert!(Texture::load_with_limits(&p, ColorSpace::Srgb, &exact).is_ok());
         std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn devices_and_folders_are_refused_before_they_are_read() {
+        // A folder where an image is expected.
+        let dir = std::env::temp_dir();
+        let m = Texture::load(&dir, ColorSpace::Srgb)
+            .unwrap_err()
+            .to_string();
+        assert!(m.contains("not a regular file"), "{m}");
+        // /dev/zero reports a size of 0 and never ends: read to its end it would exhaust
+        // memory. Through a link named like an image, for both decoders.
+        #[cfg(unix)]
+        for name in ["zero.png", "zero.exr"] {
+            let link = dir.join(format!("protok-dev-{}-{name}", std::process::id()));
+            std::fs::remove_file(&link).ok();
+            std::os::unix::fs::symlink("/dev/zero", &link).unwrap();
+            let m = Texture::load(&link, ColorSpace::Srgb)
+                .unwrap_err()
+                .to_string();
+            std::fs::remove_file(&link).ok();
+            assert!(m.contains("not a regular file") && m.contains(name), "{m}");
+        }
     }
 
     fn crc32(data: &[u8]) -> u32 {

@@ -197,7 +197,7 @@ fn import(path: &Path, limits: &Limits, budget: &mut Allocation) -> Result<Impor
     let gltf::Gltf { document, blob } = guarded("document", || {
         gltf::Gltf::from_slice_without_validation(&bytes)
     })?;
-    check_position_accessors(document.as_json())?;
+    check_what_the_crate_assumes(document.as_json())?;
     let document = guarded("document", || {
         gltf::Document::from_json(document.into_json())
     })?;
@@ -303,9 +303,26 @@ fn header_size(bytes: &[u8]) -> Result<(u32, u32), String> {
         .map_err(|e| format!("cannot read the image header: {e}"))
 }
 
-/// Every primitive's POSITION attribute names an accessor that exists (the one index the
-/// gltf crate's validation reads unchecked).
-fn check_position_accessors(root: &gltf::json::Root) -> Result<(), String> {
+/// What the gltf crate assumes of a document but neither its validation nor its parser
+/// checks (each found by the `gltf` fuzz target as a panic): every primitive's POSITION
+/// attribute names an accessor that exists (validation reads it unchecked), and every image
+/// has a source, a URI or a buffer view with a MIME type (`Image::source` unwraps them).
+fn check_what_the_crate_assumes(root: &gltf::json::Root) -> Result<(), String> {
+    for (i, img) in root.images.iter().enumerate() {
+        match (&img.buffer_view, &img.mime_type, &img.uri) {
+            (Some(_), Some(_), _) | (None, _, Some(_)) => {}
+            (Some(_), None, _) => {
+                return Err(format!(
+                    "invalid glTF: image {i} lies in a buffer view but has no mimeType"
+                ))
+            }
+            (None, _, None) => {
+                return Err(format!(
+                    "invalid glTF: image {i} has neither a uri nor a bufferView"
+                ))
+            }
+        }
+    }
     use gltf::json::validation::Checked;
     let n = root.accessors.len();
     for (m, mesh) in root.meshes.iter().enumerate() {

@@ -277,3 +277,38 @@ fn a_dangling_accessor_index_is_an_error_not_a_panic() {
         "{e}"
     );
 }
+
+#[test]
+fn an_image_without_a_source_is_an_error_not_a_panic() {
+    // The gltf crate's `Image::source` unwraps the uri, or the mimeType of an image in a
+    // buffer view; its validation checks neither (found by the gltf fuzz target).
+    let dir = TempDir::new("imagesource");
+    for (image, expected) in [
+        (json!({}), "image 0 has neither a uri nor a bufferView"),
+        (
+            json!({"bufferView": 0}),
+            "image 0 lies in a buffer view but has no mimeType",
+        ),
+    ] {
+        let doc = json!({
+            "asset": {"version": "2.0"},
+            "buffers": [{"byteLength": 4, "uri": "data:application/octet-stream;base64,AAAAAA=="}],
+            "bufferViews": [{"buffer": 0, "byteLength": 4}],
+            "images": [image],
+            "textures": [{"source": 0}],
+            "materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}]
+        });
+        let p = write(&dir, "image.gltf", &doc);
+        let e = gltf_error(&p, &Limits::DEFAULT);
+        assert!(e.contains("image.gltf") && e.contains(expected), "{e}");
+    }
+    let crash = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fuzz/regressions/gltf/crash-b4dd7785fb0eb23dc51f12da3050fa717a6db1dc");
+    let q = dir.path("crash.gltf");
+    std::fs::copy(&crash, &q).unwrap();
+    let e = gltf_error(&q, &Limits::DEFAULT);
+    assert!(
+        e.contains("image 0 has neither a uri nor a bufferView"),
+        "{e}"
+    );
+}

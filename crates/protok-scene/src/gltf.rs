@@ -444,6 +444,47 @@ fn check_accessor(
     Ok(())
 }
 
+use gltf::accessor::{DataType as D, Dimensions as N};
+
+/// The component types and shapes the glTF 2.0 specification allows for the indices.
+const INDEX_FORMATS: &[(D, N)] = &[(D::U8, N::Scalar), (D::U16, N::Scalar), (D::U32, N::Scalar)];
+
+/// An attribute accessor's component type and shape against what the specification allows
+/// for its semantic (the crate's readers assume it: `unreachable!` otherwise, found by the
+/// `gltf` fuzz target). Semantics protok does not read (joints, weights, custom) are not
+/// checked.
+fn check_format(sem: &gltf::Semantic, a: &gltf::Accessor, what: &str) -> Result<(), String> {
+    use gltf::Semantic as S;
+    let allowed: &[(D, N)] = match sem {
+        S::Positions | S::Normals => &[(D::F32, N::Vec3)],
+        S::Tangents => &[(D::F32, N::Vec4)],
+        S::TexCoords(_) => &[(D::F32, N::Vec2), (D::U8, N::Vec2), (D::U16, N::Vec2)],
+        S::Colors(_) => &[
+            (D::F32, N::Vec3),
+            (D::U8, N::Vec3),
+            (D::U16, N::Vec3),
+            (D::F32, N::Vec4),
+            (D::U8, N::Vec4),
+            (D::U16, N::Vec4),
+        ],
+        _ => return Ok(()),
+    };
+    check_format_of(what, a, allowed)
+}
+
+fn check_format_of(what: &str, a: &gltf::Accessor, allowed: &[(D, N)]) -> Result<(), String> {
+    let got = (a.data_type(), a.dimensions());
+    if allowed.contains(&got) {
+        return Ok(());
+    }
+    Err(format!(
+        "{what}: accessor {} holds {:?} {:?}, which the specification does not allow here",
+        a.index(),
+        got.0,
+        got.1
+    ))
+}
+
 fn primitive(
     p: &gltf::Primitive,
     buffers: &[gltf::buffer::Data],
@@ -453,13 +494,16 @@ fn primitive(
     let e = |e: protok::Error| e.to_string();
     let mut vertices = 0;
     for (sem, a) in p.attributes() {
-        check_accessor(&a, &format!("{sem:?}"), buffers)?;
+        let what = format!("{sem:?}");
+        check_accessor(&a, &what, buffers)?;
+        check_format(&sem, &a, &what)?;
         vertices = vertices.max(a.count() as u64);
     }
     limits.check_vertices("mesh", vertices).map_err(e)?;
     let indices = match p.indices() {
         Some(a) => {
             check_accessor(&a, "indices", buffers)?;
+            check_format_of("indices", &a, INDEX_FORMATS)?;
             a.count() as u64
         }
         None => vertices,

@@ -312,3 +312,46 @@ fn an_image_without_a_source_is_an_error_not_a_panic() {
         "{e}"
     );
 }
+
+#[test]
+fn accessors_of_a_type_the_specification_forbids_are_errors_not_panics() {
+    // The gltf crate's readers hit `unreachable!` on, for example, float indices or integer
+    // positions; its validation checks neither (found by the gltf fuzz target).
+    let dir = TempDir::new("formats");
+    let cases: [(&str, Value, &str); 3] = [
+        (
+            "indices",
+            json!({"bufferView": 1, "componentType": 5126, "count": 3, "type": "SCALAR"}),
+            "indices: accessor 2 holds F32 Scalar",
+        ),
+        (
+            "TEXCOORD_0",
+            json!({"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3"}),
+            "TexCoords(0): accessor 2 holds F32 Vec3",
+        ),
+        (
+            "COLOR_0",
+            json!({"bufferView": 0, "componentType": 5125, "count": 2, "type": "VEC4"}),
+            "Colors(0): accessor 2 holds U32 Vec4",
+        ),
+    ];
+    for (slot, accessor, expected) in cases {
+        let mut doc = triangle_gltf(None);
+        doc["accessors"].as_array_mut().unwrap().push(accessor);
+        let prim = &mut doc["meshes"][0]["primitives"][0];
+        if slot == "indices" {
+            prim["indices"] = json!(2);
+        } else {
+            prim["attributes"][slot] = json!(2);
+        }
+        let p = write(&dir, "format.gltf", &doc);
+        let e = gltf_error(&p, &Limits::DEFAULT);
+        assert!(e.contains(expected) && e.contains("does not allow"), "{e}");
+    }
+    let crash = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fuzz/regressions/gltf/crash-b134f75d09830b97c0320fdfdf8719573cb5e03a");
+    let q = dir.path("crash.gltf");
+    std::fs::copy(&crash, &q).unwrap();
+    let e = gltf_error(&q, &Limits::DEFAULT);
+    assert!(e.contains("does not allow"), "{e}");
+}

@@ -106,7 +106,20 @@ pub fn load_with_limits(path: impl AsRef<Path>, limits: &Limits) -> Result<Scene
         .rev()
         .map(|n| (n, Mat4::IDENTITY, 0))
         .collect();
+    // The node hierarchy is a tree by the specification, but a file can make it a DAG that
+    // multiplies: node i with children [i+1, i+1] for 40 levels is 2^40 instances in a few
+    // hundred bytes. Node visits count against `max_instances` and the vertices of the mesh
+    // instances against `max_vertex_invocations`, so loading and rendering stay bounded.
+    let (mut visits, mut invocations) = (0u64, 0u64);
     while let Some((node, parent, depth)) = stack.pop() {
+        visits += 1;
+        Limits::check(
+            "scene node instances",
+            "max_instances",
+            visits,
+            limits.max_instances,
+        )
+        .map_err(|e| load_err(path, format!("node {}: {e}", node.index())))?;
         if depth > 256 {
             return Err(load_err(
                 path,
@@ -120,6 +133,14 @@ pub fn load_with_limits(path: impl AsRef<Path>, limits: &Limits) -> Result<Scene
         let world = parent * local;
         if let Some(m) = node.mesh() {
             for (mesh, mat) in meshes.get(&m.index()).into_iter().flatten() {
+                invocations = invocations.saturating_add(mesh.positions.len() as u64);
+                Limits::check(
+                    "vertices of the scene's mesh instances",
+                    "max_vertex_invocations",
+                    invocations,
+                    limits.max_vertex_invocations,
+                )
+                .map_err(|e| load_err(path, format!("node {}: {e}", node.index())))?;
                 scene.add(mesh.clone(), *mat, world);
             }
         }

@@ -355,3 +355,64 @@ fn accessors_of_a_type_the_specification_forbids_are_errors_not_panics() {
     let e = gltf_error(&q, &Limits::DEFAULT);
     assert!(e.contains("does not allow"), "{e}");
 }
+
+#[test]
+fn a_node_graph_that_multiplies_is_capped_by_instances_and_vertex_work() {
+    // Node i has children [i+1, i+1]: 2^41 - 1 node instances from 41 nodes, each with the
+    // 3-vertex triangle.
+    let dir = TempDir::new("dag");
+    let mut doc = triangle_gltf(None);
+    let nodes: Vec<Value> = (0..41)
+        .map(|i| {
+            if i < 40 {
+                json!({"mesh": 0, "children": [i + 1, i + 1]})
+            } else {
+                json!({"mesh": 0})
+            }
+        })
+        .collect();
+    doc["nodes"] = Value::Array(nodes);
+    let p = write(&dir, "dag.gltf", &doc);
+    let e = gltf_error(&p, &Limits::DEFAULT);
+    assert!(
+        e.contains("dag.gltf")
+            && e.contains(
+                "scene node instances: 1048577 exceeds the limit max_instances = 1048576"
+            ),
+        "{e}"
+    );
+    // The vertex work of the instances: 10 levels are 1023 instances of 3 vertices.
+    doc["nodes"] = Value::Array(
+        (0..10)
+            .map(|i| {
+                if i < 9 {
+                    json!({"mesh": 0, "children": [i + 1, i + 1]})
+                } else {
+                    json!({"mesh": 0})
+                }
+            })
+            .collect(),
+    );
+    let p = write(&dir, "dag10.gltf", &doc);
+    let work = |n| Limits {
+        max_vertex_invocations: n,
+        ..Limits::DEFAULT
+    };
+    let e = gltf_error(&p, &work(3068));
+    assert!(
+        e.contains("vertices of the scene's mesh instances: 3069 exceeds the limit max_vertex_invocations = 3068"),
+        "{e}"
+    );
+    let scene = protok_scene::gltf::load_with_limits(&p, &work(3069)).unwrap();
+    assert_eq!(scene.instances.len(), 1023);
+    let visits = Limits {
+        max_instances: 1022,
+        ..Limits::DEFAULT
+    };
+    assert!(gltf_error(&p, &visits).contains("max_instances = 1022"));
+    let at_cap = Limits {
+        max_instances: 1023,
+        ..Limits::DEFAULT
+    };
+    assert!(protok_scene::gltf::load_with_limits(&p, &at_cap).is_ok());
+}

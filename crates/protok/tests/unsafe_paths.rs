@@ -4,13 +4,16 @@
 //! tiles, depth test, blending, one and two workers) on targets small enough for Miri:
 //!
 //! ```text
+//! MIRIFLAGS="-Zmiri-tree-borrows -Zmiri-ignore-leaks" \
 //! RUSTFLAGS="-C target-feature=+avx2,+fma,+bmi1,+bmi2,+popcnt,+lzcnt" \
 //!     cargo +nightly miri test -p protok --test unsafe_paths
 //! ```
 //!
-//! (with the features enabled at compile time the run-time detection picks the wide back end
-//! under Miri as well; without them Miri checks the portable path). Outside Miri they are
-//! ordinary tests of the same properties.
+//! With the features enabled at compile time the run-time detection reports them under Miri,
+//! so the wide back end runs; without them Miri checks the portable path. Tree Borrows: the
+//! worker pool's crossbeam-epoch is written for it and fails Stacked Borrows; the leaks are
+//! crossbeam-epoch's per-thread records. Outside Miri these are ordinary tests of the same
+//! properties.
 // Pipeline state is built the way the crate documents it: a default, then field by field.
 #![allow(clippy::field_reassign_with_default)]
 mod common;

@@ -86,6 +86,17 @@ fn write(dir: &TempDir, name: &str, doc: &Value) -> PathBuf {
     p
 }
 
+/// The load error of an input the gltf fuzz target found (kept in fuzz/regressions/gltf),
+/// loaded as a .gltf file under the default caps.
+fn fuzz_input_error(dir: &TempDir, name: &str) -> String {
+    let input = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fuzz/regressions/gltf")
+        .join(name);
+    let q = dir.path("crash.gltf");
+    std::fs::copy(&input, &q).unwrap();
+    gltf_error(&q, &Limits::DEFAULT)
+}
+
 fn gltf_error(path: &Path, limits: &Limits) -> String {
     match protok_scene::gltf::load_with_limits(path, limits) {
         Ok(_) => panic!("{} loaded under {limits:?}", path.display()),
@@ -266,12 +277,8 @@ fn a_dangling_accessor_index_is_an_error_not_a_panic() {
             && e.contains("mesh 0 primitive 0: POSITION names accessor 0, the file has 0"),
         "{e}"
     );
-    // The fuzzer's own input, kept in fuzz/regressions.
-    let crash = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../fuzz/regressions/gltf/crash-ff36841cc9128cb6c06abeec58245994da81ec6d");
-    let q = dir.path("crash.gltf");
-    std::fs::copy(&crash, &q).unwrap();
-    let e = gltf_error(&q, &Limits::DEFAULT);
+    // The fuzzer's own input.
+    let e = fuzz_input_error(&dir, "crash-ff36841cc9128cb6c06abeec58245994da81ec6d");
     assert!(
         e.contains("invalid glTF") && !e.contains("malformed document"),
         "{e}"
@@ -302,11 +309,7 @@ fn an_image_without_a_source_is_an_error_not_a_panic() {
         let e = gltf_error(&p, &Limits::DEFAULT);
         assert!(e.contains("image.gltf") && e.contains(expected), "{e}");
     }
-    let crash = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../fuzz/regressions/gltf/crash-b4dd7785fb0eb23dc51f12da3050fa717a6db1dc");
-    let q = dir.path("crash.gltf");
-    std::fs::copy(&crash, &q).unwrap();
-    let e = gltf_error(&q, &Limits::DEFAULT);
+    let e = fuzz_input_error(&dir, "crash-b4dd7785fb0eb23dc51f12da3050fa717a6db1dc");
     assert!(
         e.contains("image 0 has neither a uri nor a bufferView"),
         "{e}"
@@ -348,11 +351,7 @@ fn accessors_of_a_type_the_specification_forbids_are_errors_not_panics() {
         let e = gltf_error(&p, &Limits::DEFAULT);
         assert!(e.contains(expected) && e.contains("does not allow"), "{e}");
     }
-    let crash = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../fuzz/regressions/gltf/crash-b134f75d09830b97c0320fdfdf8719573cb5e03a");
-    let q = dir.path("crash.gltf");
-    std::fs::copy(&crash, &q).unwrap();
-    let e = gltf_error(&q, &Limits::DEFAULT);
+    let e = fuzz_input_error(&dir, "crash-b134f75d09830b97c0320fdfdf8719573cb5e03a");
     assert!(e.contains("does not allow"), "{e}");
 }
 

@@ -282,10 +282,9 @@ impl Trace {
 /// (and the decoder capped as well).
 fn load_png(path: &Path, limits: &Limits) -> Result<image::DynamicImage, String> {
     // The caller names the file: only the reason here.
-    limits.check_file(path).map_err(|e| match e {
-        protok::Error::Io { message, .. } => message,
-        other => other.to_string(),
-    })?;
+    limits
+        .check_file(path)
+        .map_err(protok::Error::without_path)?;
     let open = || {
         image::ImageReader::open(path)
             .and_then(|r| r.with_guessed_format())

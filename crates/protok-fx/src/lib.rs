@@ -190,10 +190,7 @@ pub(crate) fn check_effect_file(path: &Path) -> Result<()> {
     };
     limits.check_file(path).map(drop).map_err(|e| {
         // The message names the file already: only the reason goes into the source.
-        let why = match e {
-            protok::Error::Io { message, .. } => message,
-            other => other.to_string(),
-        };
+        let why = e.without_path();
         let why = why
             .strip_prefix("cannot read: ")
             .unwrap_or(&why)

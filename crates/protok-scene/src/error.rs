@@ -24,10 +24,7 @@ pub enum Error {
 /// devices, pipes and folders are refused (a reference to `/dev/zero` in a scene file must
 /// not be read to its end). The message gives the reason only: the caller names the file.
 pub(crate) fn file_len(limits: &protok::Limits, path: &std::path::Path) -> Result<u64, String> {
-    limits.check_file(path).map_err(|e| match e {
-        protok::Error::Io { message, .. } => message,
-        other => other.to_string(),
-    })
+    limits.check_file(path).map_err(protok::Error::without_path)
 }
 
 /// [`file_len`] of a file a scene refers to, its message naming that file.

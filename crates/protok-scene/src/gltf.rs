@@ -344,11 +344,10 @@ fn check_what_the_crate_assumes(root: &gltf::json::Root) -> Result<(), String> {
             }
         }
     }
-    use gltf::json::validation::Checked;
+    let position = gltf::json::validation::Checked::Valid(gltf::json::mesh::Semantic::Positions);
     let n = root.accessors.len();
     for (m, mesh) in root.meshes.iter().enumerate() {
         for (p, prim) in mesh.primitives.iter().enumerate() {
-            let position = Checked::Valid(gltf::json::mesh::Semantic::Positions);
             if let Some(a) = prim.attributes.get(&position) {
                 if a.value() >= n {
                     return Err(format!(

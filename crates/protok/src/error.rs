@@ -90,5 +90,22 @@ pub enum Error {
     },
 }
 
+impl Error {
+    /// The message without the file name an [`Error::Io`] starts with, for a caller that
+    /// names the file itself (every other error as displayed).
+    ///
+    /// ```
+    /// let e = protok::Limits::DEFAULT.check_file(std::path::Path::new("/")).unwrap_err();
+    /// assert_eq!(e.to_string(), "/: not a regular file");
+    /// assert_eq!(e.without_path(), "not a regular file");
+    /// ```
+    pub fn without_path(self) -> String {
+        match self {
+            Error::Io { message, .. } => message,
+            other => other.to_string(),
+        }
+    }
+}
+
 /// `Result` with protok's [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;

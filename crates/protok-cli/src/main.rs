@@ -113,6 +113,38 @@ enum Command {
         #[arg(long, default_value_t = 0)]
         threads: usize,
     },
+    /// The effect development tool: a window with the scene rendered by an effect, a panel
+    /// of its parameters (from the effect's annotations), techniques, debug views and
+    /// lights; the effect file is reloaded when saved.
+    View {
+        /// A built-in scene, a preview mesh (sphere, teapot, torus, cube, plane) or a
+        /// .gltf, .glb or .obj file. Default: shapes.
+        scene: Option<String>,
+        /// A built-in effect (see `protok effects`) or an effect file (watched).
+        #[arg(long, value_name = "NAME", default_value = "phong")]
+        effect: String,
+        /// The effect's technique (default: the first this pipeline supports).
+        #[arg(long, value_name = "NAME")]
+        technique: Option<String>,
+        /// Set an effect parameter (repeatable).
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        sets: Vec<String>,
+        /// Window size.
+        #[arg(long, default_value = "1280x720", value_name = "WxH")]
+        size: String,
+        /// Render scale of the 3D view (0.1..=1).
+        #[arg(long, default_value_t = 1.0)]
+        scale: f32,
+        /// Keep the render scale fixed (by default it drops while a frame takes over 1/30 s).
+        #[arg(long)]
+        fixed_scale: bool,
+        /// Run a script of viewer commands (see the protok-view crate), then close.
+        #[arg(long, value_name = "FILE")]
+        script: Option<PathBuf>,
+        /// Worker threads (0 = all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+    },
     /// Run the benchmark workloads (fill, tris, phong_tex, shadow, blend, tex_bilinear,
     /// tex_trilinear, shadow_point, gs_particles) and report times.
     Bench {
@@ -308,6 +340,36 @@ fn run(cli: Cli) -> Result<(), String> {
         Command::Effects { effect } => {
             print!("{}", protok_cli::effects_cmd::listing(effect.as_deref())?);
             Ok(())
+        }
+        Command::View {
+            scene,
+            effect,
+            technique,
+            sets,
+            size,
+            scale,
+            fixed_scale,
+            script,
+            threads,
+        } => {
+            if !(0.1..=1.0).contains(&scale) {
+                return Err(format!("scale {scale}: expected 0.1..=1"));
+            }
+            protok_view::window::run(protok_view::window::WindowOptions {
+                viewer: protok_view::Options {
+                    scene: scene
+                        .unwrap_or_else(|| protok_scene::builtin::DEFAULT_SCENE.to_string()),
+                    effect,
+                    technique,
+                    sets,
+                    threads,
+                    render_scale: scale,
+                    auto_scale: !fixed_scale,
+                    show_timings: true,
+                },
+                size: render_cmd::parse_size(&size)?,
+                script,
+            })
         }
         Command::Scenes => {
             for (name, what) in protok_scene::builtin::SCENES {

@@ -66,19 +66,7 @@ pub fn shard_frames(first: u32, last: u32, shard: Option<(u32, u32)>) -> Vec<u32
 
 /// Loads a scene: a built-in name, or a .gltf/.glb/.obj file.
 pub fn load_scene(name: &str) -> Result<Scene, String> {
-    let lower = name.to_ascii_lowercase();
-    let r = if lower.ends_with(".gltf") || lower.ends_with(".glb") {
-        protok_scene::gltf::load(name)
-    } else if lower.ends_with(".obj") {
-        protok_scene::obj::load(name)
-    } else if Path::new(name).exists() {
-        return Err(format!(
-            "{name}: unsupported scene file (use .gltf, .glb or .obj)"
-        ));
-    } else {
-        protok_scene::builtin::scene(name)
-    };
-    r.map_err(|e| e.to_string())
+    protok_scene::open(name).map_err(|e| e.to_string())
 }
 
 /// The camera for frame `frame`: the chosen camera, turned about the scene's centre when

@@ -172,13 +172,23 @@ pub fn builtin_effect_with(name: &str, registry: &Registry) -> Result<Effect> {
 
 /// An effect file from disk (includes relative to it).
 pub fn load_effect(path: impl AsRef<Path>, registry: &Registry) -> Result<Effect> {
+    load_effect_with(path, registry, &FileIncludes)
+}
+
+/// [`load_effect`] with includes from `includes` (a viewer records what it reads, to watch
+/// it). The file is checked as [`load_effect`] checks it before it is read.
+pub fn load_effect_with(
+    path: impl AsRef<Path>,
+    registry: &Registry,
+    includes: &dyn IncludeSource,
+) -> Result<Effect> {
     let path = path.as_ref();
     check_effect_file(path)?;
     let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
         file: path.to_path_buf(),
         source,
     })?;
-    parse_effect(&text, path, registry, &FileIncludes)
+    parse_effect(&text, path, registry, includes)
 }
 
 /// Effect files (and their includes) are text of a few kilobytes: anything larger than

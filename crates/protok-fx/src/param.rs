@@ -2,7 +2,7 @@
 //! effect files or from the command line (`--set name=value`).
 use crate::{Error, Result};
 use glam::{Mat4, Vec2, Vec3, Vec4};
-use protok::{MipFilter, Sampler, Wrap};
+use protok::{Filter, MipFilter, Sampler, Wrap};
 
 /// The type of a parameter.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -105,6 +105,37 @@ impl ParamValue {
         }
     }
 
+    /// The value as text that [`ParamValue::parse`] reads back to the same value (presets,
+    /// `--set`): numbers in their shortest exact form, vectors and colours as
+    /// comma-separated numbers, samplers as their preset name and wrap mode.
+    ///
+    /// ```
+    /// use protok_fx::{ParamType, ParamValue};
+    /// use glam::Vec4;
+    /// let c = ParamValue::Color(Vec4::new(0.1, 0.25, 1.0, 1.0));
+    /// assert_eq!(c.to_text(), "0.1, 0.25, 1, 1");
+    /// assert_eq!(ParamValue::parse(ParamType::Color, &c.to_text()), Ok(c));
+    /// ```
+    pub fn to_text(&self) -> String {
+        let join = |v: &[f32]| {
+            v.iter()
+                .map(|x| format!("{x}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        match self {
+            ParamValue::Float(x) => format!("{x}"),
+            ParamValue::Int(i) => i.to_string(),
+            ParamValue::Bool(b) => b.to_string(),
+            ParamValue::Vec2(v) => join(&v.to_array()),
+            ParamValue::Vec3(v) => join(&v.to_array()),
+            ParamValue::Vec4(v) | ParamValue::Color(v) => join(&v.to_array()),
+            ParamValue::Mat4(m) => join(&m.to_cols_array()),
+            ParamValue::Texture(t) => t.clone(),
+            ParamValue::Sampler(s) => sampler_text(s),
+        }
+    }
+
     /// Parses `text` as a value of type `ty` (the command line's `--set name=value`):
     /// numbers, `true`/`false`, comma-separated vectors, colours as `r,g,b[,a]` or
     /// `#rrggbb`, samplers as `nearest`, `bilinear`, `trilinear` or `anisotropic`
@@ -193,6 +224,26 @@ pub(crate) fn parse_color(t: &str) -> std::result::Result<Vec4, String> {
         [r, g, b, a] if [r, g, b, a].iter().all(|x| x.is_finite()) => Ok(Vec4::new(*r, *g, *b, *a)),
         _ => Err("expected 3 or 4 finite numbers or #rrggbb".into()),
     }
+}
+
+/// The preset name and wrap mode closest to `s` (what [`parse_sampler`] reads).
+fn sampler_text(s: &Sampler) -> String {
+    let filter = if s.max_anisotropy > 1.0 {
+        "anisotropic"
+    } else if s.min_filter == Filter::Nearest && s.mag_filter == Filter::Nearest {
+        "nearest"
+    } else if s.mip_filter == MipFilter::Linear {
+        "trilinear"
+    } else {
+        "bilinear"
+    };
+    let wrap = match s.wrap_u {
+        Wrap::Repeat => "repeat",
+        Wrap::MirroredRepeat => "mirror",
+        Wrap::ClampToBorder => "border",
+        _ => "clamp",
+    };
+    format!("{filter}:{wrap}")
 }
 
 /// A sampler from a preset name with an optional `:wrap` suffix.

@@ -30,6 +30,70 @@ pub const SCENES: &[(&str, &str)] = &[
     ("many_lights", "M light types x N material types x L lights: the scene of the many-light strategies (16 lights)"),
 ];
 
+/// The single meshes of [`preview`]: what an effect author looks at an effect on.
+pub const PREVIEW_MESHES: &[&str] = &["sphere", "teapot", "torus", "cube", "plane"];
+
+/// One procedural mesh alone under a sun, for previewing an effect: `sphere`, `teapot`,
+/// `torus`, `cube` or `plane` (a checker-textured square, which shows texture filtering).
+///
+/// ```
+/// let s = protok_scene::builtin::preview("torus").unwrap();
+/// assert_eq!(s.instances.len(), 1);
+/// assert!(protok_scene::builtin::preview("dodecahedron").is_err());
+/// ```
+pub fn preview(mesh: &str) -> Result<Scene, Error> {
+    let mut s = Scene {
+        name: mesh.to_string(),
+        background: Vec4::new(0.35, 0.45, 0.6, 1.0),
+        ..Scene::default()
+    };
+    let (m, material) = match mesh {
+        "sphere" => (
+            procedural::uv_sphere(1.0, 48, 96),
+            colour("sphere", Vec3::new(0.8, 0.3, 0.25), 0.4, 0.0),
+        ),
+        "teapot" => (
+            procedural::teapot(12),
+            colour("porcelain", Vec3::new(0.9, 0.88, 0.82), 0.25, 0.0),
+        ),
+        "torus" => (
+            procedural::torus(1.0, 0.4, 96, 48),
+            colour("torus", Vec3::new(0.25, 0.6, 0.3), 0.35, 0.0),
+        ),
+        "cube" => (
+            procedural::cube(1.6),
+            colour("cube", Vec3::new(0.3, 0.45, 0.8), 0.5, 0.0),
+        ),
+        "plane" => {
+            let mut t = tex_ref(textures::checker(
+                256,
+                32,
+                [230, 230, 230, 255],
+                [40, 40, 40, 255],
+            ));
+            t.transform.scale = protok::glam::Vec2::splat(4.0);
+            let m = Material {
+                name: "checker".into(),
+                base_color_texture: Some(t),
+                roughness: 0.8,
+                double_sided: true,
+                ..Material::default()
+            };
+            (procedural::plane(4.0, 1), m)
+        }
+        other => {
+            return Err(Error::Unknown(format!(
+                "unknown preview mesh `{other}`; expected one of: {}",
+                PREVIEW_MESHES.join(", ")
+            )))
+        }
+    };
+    let mi = s.add_material(material);
+    s.add(Arc::new(m), mi, Mat4::IDENTITY);
+    s.lights.push(sun());
+    Ok(s)
+}
+
 /// Lights of the `many_lights` scene (see [`many_lights`]).
 pub const MANY_LIGHTS_DEFAULT: usize = 16;
 

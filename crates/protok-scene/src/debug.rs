@@ -213,3 +213,71 @@ pub fn render_view(
     }
     Ok((color, stats))
 }
+
+/// A target's contents as 8-bit RGBA for a picture: normals as `n * 0.5 + 0.5`, positions
+/// normalised to the covered pixels' bounds, other colours clamped (all shown as stored,
+/// without the sRGB curve).
+pub fn target_picture(name: &str, t: &protok::ColorTarget) -> Vec<u8> {
+    let px = t.read_linear();
+    let (mut lo, mut hi) = (Vec4::splat(f32::INFINITY), Vec4::splat(f32::NEG_INFINITY));
+    for p in &px {
+        if p.w > 0.0 {
+            lo = lo.min(*p);
+            hi = hi.max(*p);
+        }
+    }
+    let map = |p: Vec4| -> Vec4 {
+        if name.contains("normal") {
+            (p * 0.5 + Vec4::splat(0.5)).with_w(1.0)
+        } else if name.contains("position") {
+            if p.w == 0.0 {
+                Vec4::new(0.0, 0.0, 0.0, 1.0)
+            } else {
+                ((p - lo) / (hi - lo).max(Vec4::splat(1e-6))).with_w(1.0)
+            }
+        } else {
+            p.with_w(1.0)
+        }
+    };
+    px.iter()
+        .flat_map(|p| {
+            let q = map(*p).clamp(Vec4::ZERO, Vec4::ONE) * 255.0 + Vec4::splat(0.5);
+            [q.x as u8, q.y as u8, q.z as u8, 255]
+        })
+        .collect()
+}
+
+/// A depth buffer as a picture: covered depths stretched over the false-colour ramp (near
+/// red, far blue), cleared pixels black.
+pub fn depth_picture(d: &protok::DepthStencilTarget) -> Vec<u8> {
+    let z = d.read_depth();
+    let covered = z.iter().copied().filter(|v| *v < 1.0);
+    let (lo, hi) = covered.fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), v| {
+        (a.min(v), b.max(v))
+    });
+    z.iter()
+        .flat_map(|&v| {
+            if v >= 1.0 {
+                return [0, 0, 0, 255];
+            }
+            let c = heat(1.0 - (v - lo) / (hi - lo).max(1e-9)) * 255.0;
+            [c.x as u8, c.y as u8, c.z as u8, 255]
+        })
+        .collect()
+}
+
+/// A stencil buffer in false colour: 0 black, other values along the ramp (1 blue .. the
+/// largest value red).
+pub fn stencil_picture(d: &protok::DepthStencilTarget) -> Vec<u8> {
+    let s = d.read_stencil();
+    let max = s.iter().copied().max().unwrap_or(0).max(1) as f32;
+    s.iter()
+        .flat_map(|&v| {
+            if v == 0 {
+                return [0, 0, 0, 255];
+            }
+            let c = heat(v as f32 / max) * 255.0;
+            [c.x as u8, c.y as u8, c.z as u8, 255]
+        })
+        .collect()
+}

@@ -32,3 +32,26 @@ pub mod scene;
 pub mod textures;
 
 pub use error::Error;
+
+/// Opens a scene by name: a `.gltf`/`.glb` or `.obj` file, or a [`builtin`] scene.
+///
+/// ```
+/// let s = protok_scene::open("teapot").unwrap();
+/// assert!(!s.instances.is_empty());
+/// assert!(protok_scene::open("no_such_scene").is_err());
+/// ```
+pub fn open(name: &str) -> Result<scene::Scene, Error> {
+    let lower = name.to_ascii_lowercase();
+    if lower.ends_with(".gltf") || lower.ends_with(".glb") {
+        gltf::load(name)
+    } else if lower.ends_with(".obj") {
+        obj::load(name)
+    } else if std::path::Path::new(name).exists() {
+        Err(Error::Load {
+            path: name.to_string(),
+            message: "unsupported scene file (use .gltf, .glb or .obj)".into(),
+        })
+    } else {
+        builtin::scene(name)
+    }
+}

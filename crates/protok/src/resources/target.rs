@@ -64,6 +64,14 @@ impl TileGrid {
         (self.tiles_x * self.tiles_y) as usize
     }
 
+    /// The runs of a row that are contiguous in storage: `(first x, pixels)` per tile column.
+    pub fn row_spans(&self) -> impl Iterator<Item = (u32, usize)> + '_ {
+        (0..self.tiles_x).map(move |t| {
+            let x0 = t * TILE_SIZE;
+            (x0, (self.width - x0).min(TILE_SIZE) as usize)
+        })
+    }
+
     /// Index of pixel (x, y) in tiled storage.
     #[inline(always)]
     pub fn index(&self, x: u32, y: u32) -> usize {
@@ -151,12 +159,45 @@ impl ColorTarget {
                 self.format
             )));
         }
-        for y in 0..self.height() {
-            for x in 0..self.width() {
-                let i = self.grid.index(x, y) * bpp;
-                let j = (y * self.width() + x) as usize * bpp;
-                self.data[i..i + bpp].copy_from_slice(&bytes[j..j + bpp]);
+        let row = self.width() as usize * bpp;
+        for (y, src) in bytes.chunks_exact(row).enumerate() {
+            for (x0, n) in self.grid.row_spans() {
+                let i = self.grid.index(x0, y as u32) * bpp;
+                let j = x0 as usize * bpp;
+                self.data[i..i + n * bpp].copy_from_slice(&src[j..j + n * bpp]);
             }
+        }
+        Ok(())
+    }
+
+    /// Copies row `y`'s stored bytes, left to right, into `out` (`width * bytes_per_pixel`
+    /// bytes): the row-major read of one row, a tile's run of pixels at a time.
+    ///
+    /// ```
+    /// use protok::{ColorFormat, ColorTarget};
+    /// use protok::glam::Vec4;
+    /// let mut t = ColorTarget::new(100, 3, ColorFormat::Rgba8Unorm).unwrap();
+    /// t.clear(Vec4::new(1.0, 0.0, 0.0, 1.0));
+    /// let mut row = vec![0; 400];
+    /// t.read_row(2, &mut row).unwrap();
+    /// assert!(row.chunks(4).all(|p| p == [255, 0, 0, 255]));
+    /// ```
+    pub fn read_row(&self, y: u32, out: &mut [u8]) -> Result<()> {
+        let bpp = self.format.bytes_per_pixel();
+        let need = self.width() as usize * bpp;
+        if y >= self.height() || out.len() != need {
+            return Err(Error::InvalidState(format!(
+                "row read: row {y} into {} bytes of a {}x{} target, expected row < {} and {need} bytes",
+                out.len(),
+                self.width(),
+                self.height(),
+                self.height()
+            )));
+        }
+        for (x0, n) in self.grid.row_spans() {
+            let i = self.grid.index(x0, y) * bpp;
+            let j = x0 as usize * bpp;
+            out[j..j + n * bpp].copy_from_slice(&self.data[i..i + n * bpp]);
         }
         Ok(())
     }
@@ -200,6 +241,18 @@ impl ColorTarget {
     /// bytes (sRGB stays sRGB-encoded); float formats are clamped to [0, 1] and sRGB-encoded,
     /// the display convention for linear HDR values.
     pub fn read_rgba8(&self) -> Vec<u8> {
+        if matches!(
+            self.format,
+            ColorFormat::Rgba8Unorm | ColorFormat::Rgba8Srgb
+        ) {
+            let row = self.width() as usize * 4;
+            let mut out = vec![0; row * self.height() as usize];
+            for (y, r) in out.chunks_exact_mut(row).enumerate() {
+                // Cannot fail: the row is inside and the buffer its size.
+                let _ = self.read_row(y as u32, r);
+            }
+            return out;
+        }
         let mut out = Vec::with_capacity((self.width() * self.height() * 4) as usize);
         for y in 0..self.height() {
             for x in 0..self.width() {

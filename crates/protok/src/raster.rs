@@ -12,7 +12,7 @@ use crate::pipeline::{BlendState, CompareFunction, StencilState};
 use crate::resources::format::{unorm8x4, ColorFormat, DepthFormat};
 use crate::resources::target::{TILE_SHIFT, TILE_SIZE};
 use crate::setup::{block_inside, block_outside, RasterPrim, SUBPIXEL};
-use crate::shader::{Fragment, FragmentOutput, FragmentShader, Quad};
+use crate::shader::{FragmentOutput, FragmentShader, Quad};
 use crate::varyings::{Varyings, Weights};
 use glam::Vec4;
 
@@ -632,12 +632,12 @@ fn shade_lanes<FS: FragmentShader, const M: u8>(
 
     stats.fragments_shaded += live.count_ones() as u64;
     let (mut discarded, mut written) = (0u64, 0u64);
+    let outs = fs.shade_quad(&quad, live);
     for (l, &lane_key) in keys.iter().enumerate() {
         if live & (1 << l) == 0 {
             continue;
         }
-        let frag = Fragment::new(&quad, l);
-        let Some(out) = fs.shade(&frag) else {
+        let Some(out) = outs[l] else {
             discarded += 1;
             continue;
         };

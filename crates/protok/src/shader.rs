@@ -148,6 +148,20 @@ pub trait FragmentShader: Sync {
     const MAY_DISCARD: bool = true;
     /// Shades one fragment.
     fn shade(&self, frag: &Fragment<Self::Varyings>) -> Option<Self::Output>;
+    /// Shades the `live` lanes of a quad (bit i = lane i); `None` for the lanes it discards
+    /// and for those not live. The rasterizer calls this once per quad; the default shades
+    /// each live lane with [`FragmentShader::shade`]. Programs that execute a whole quad at
+    /// once (run-time programs, helper lanes included) override it.
+    #[inline(always)]
+    fn shade_quad(&self, quad: &Quad<Self::Varyings>, live: u8) -> [Option<Self::Output>; 4] {
+        std::array::from_fn(|l| {
+            if live & (1 << l) != 0 {
+                self.shade(&Fragment::new(quad, l))
+            } else {
+                None
+            }
+        })
+    }
 }
 
 /// The four fragments of a 2x2 quad as the fragment stage sees them. Lane order:
@@ -192,6 +206,18 @@ impl<'q, V: Varyings> Fragment<'q, V> {
     #[inline(always)]
     pub fn new(quad: &'q Quad<V>, lane: usize) -> Self {
         Fragment { quad, lane }
+    }
+
+    /// The quad the fragment belongs to.
+    #[inline(always)]
+    pub fn quad(&self) -> &'q Quad<V> {
+        self.quad
+    }
+
+    /// The fragment's lane in its quad (0..4).
+    #[inline(always)]
+    pub fn lane_index(&self) -> usize {
+        self.lane
     }
 
     /// The interpolated varyings.

@@ -234,6 +234,8 @@ pub struct Effect {
     pub targets: Vec<TargetDecl>,
     /// Techniques, preferred first.
     pub techniques: Vec<Technique>,
+    /// Its own programs, from its `[[shader]]` modules.
+    pub programs: crate::shader::EffectPrograms,
 }
 
 impl Effect {

@@ -51,6 +51,7 @@
 use crate::effect::*;
 use crate::param::{parse_color, parse_sampler, ParamDecl, ParamType, ParamValue, Ui};
 use crate::registry::Registry;
+use crate::shader::EffectPrograms;
 use crate::{Error, Result};
 use glam::{Mat4, Vec2, Vec3, Vec4};
 use protok::{
@@ -76,6 +77,18 @@ struct FileDoc {
     target: Vec<Spanned<TargetDoc>>,
     #[serde(default)]
     technique: Vec<Spanned<TechniqueDoc>>,
+    #[serde(default)]
+    shader: Vec<Spanned<ShaderDoc>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ShaderDoc {
+    name: Spanned<String>,
+    file: Option<Spanned<String>>,
+    code: Option<Spanned<String>>,
+    language: Option<Spanned<String>>,
+    stage: Option<Spanned<String>>,
 }
 
 #[derive(Deserialize)]
@@ -266,6 +279,8 @@ pub fn parse_effect(
     read_includes(&src, &doc, includes, &mut params, &mut seen, &mut stack)?;
     read_params(&src, &doc.parameter, &mut params, &mut seen)?;
 
+    let programs = read_shaders(&src, &doc.shader, includes, &params)?;
+
     let mut targets: Vec<TargetDecl> = Vec::new();
     for t in &doc.target {
         let t = t.get_ref();
@@ -332,7 +347,14 @@ pub fn parse_effect(
         }
         let mut passes = Vec::new();
         for p in &t.pass {
-            passes.push(read_pass(&src, p, &targets, &params, registry)?);
+            passes.push(read_pass(
+                &src,
+                p,
+                &targets,
+                &params,
+                registry,
+                programs.registry(),
+            )?);
         }
         // A pass with a geometry program needs the geometry stage, declared or not.
         if passes.iter().any(|p| p.geometry.is_some()) && !requires.contains(&Capability::Geometry)
@@ -353,7 +375,155 @@ pub fn parse_effect(
         params,
         targets,
         techniques,
+        programs,
     })
+}
+
+/// The byte offset in the effect file of byte `off` of embedded code whose TOML string
+/// spans `span`: exact for literal strings (and basic ones without escapes), by line and
+/// column otherwise.
+fn code_offset(text: &str, span: Range<usize>, code: &str, off: usize) -> usize {
+    let raw = text.get(span.clone()).unwrap_or("");
+    let open = if raw.starts_with("'''") || raw.starts_with("\"\"\"") {
+        3
+    } else {
+        1
+    };
+    let mut start = (span.start + open).min(text.len());
+    if open == 3 {
+        if text[start..].starts_with("\r\n") {
+            start += 2;
+        } else if text[start..].starts_with('\n') {
+            start += 1;
+        }
+    }
+    let off = off.min(code.len());
+    if text.get(start..start + code.len()) == Some(code) {
+        return start + off;
+    }
+    let before = code.get(..off).unwrap_or(code);
+    let line = before.matches('\n').count();
+    let col = before.len() - before.rfind('\n').map_or(0, |p| p + 1);
+    let mut at = start;
+    for _ in 0..line {
+        at = text[at..].find('\n').map_or(text.len(), |p| at + p + 1);
+    }
+    (at + col).min(text.len())
+}
+
+/// The `[[shader]]` modules: parsed, validated, lowered, checked against the parameters and
+/// registered as the effect's own programs.
+fn read_shaders(
+    src: &Src,
+    docs: &[Spanned<ShaderDoc>],
+    includes: &dyn IncludeSource,
+    params: &[ParamDecl],
+) -> Result<EffectPrograms> {
+    use protok_shader::{Language, Stage};
+    let mut registry = Registry::new();
+    let mut files = Vec::new();
+    let mut seen = HashSet::new();
+    for d in docs {
+        let sd = d.get_ref();
+        let name = sd.name.get_ref();
+        if name.is_empty() || name.contains('.') || !seen.insert(name.clone()) {
+            return Err(src.err(
+                sd.name.span(),
+                format!("shader `{name}`: names are unique, non-empty and without `.`"),
+            ));
+        }
+        let (path, text, embedded) = match (&sd.file, &sd.code) {
+            (Some(f), None) => {
+                let (p, t) = includes.load(src.file, f.get_ref())?;
+                files.push(p.clone());
+                (p, t, None)
+            }
+            (None, Some(c)) => (src.file.to_path_buf(), c.get_ref().clone(), Some(c.span())),
+            _ => {
+                return Err(src.err(
+                    d.span(),
+                    format!("shader `{name}` needs `file` or `code` (one of them)"),
+                ))
+            }
+        };
+        let ext = sd
+            .file
+            .as_ref()
+            .and_then(|f| Path::new(f.get_ref()).extension())
+            .and_then(|e| e.to_str())
+            .unwrap_or("");
+        let stage = match &sd.stage {
+            Some(s) => Some(pick(
+                src,
+                s,
+                "stage",
+                &[("vertex", Stage::Vertex), ("fragment", Stage::Fragment)],
+            )?),
+            None => match ext {
+                "vert" => Some(Stage::Vertex),
+                "frag" => Some(Stage::Fragment),
+                _ => None,
+            },
+        };
+        let glsl = match &sd.language {
+            Some(l) => pick(src, l, "language", &[("wgsl", false), ("glsl", true)])?,
+            None => matches!(ext, "vert" | "frag" | "glsl"),
+        };
+        let language = match (glsl, stage) {
+            (false, _) => Language::Wgsl,
+            (true, Some(s)) => Language::Glsl(s),
+            (true, None) => {
+                return Err(src.err(
+                    d.span(),
+                    format!("shader `{name}`: GLSL needs `stage` (vertex or fragment)"),
+                ))
+            }
+        };
+        let origin = path.display().to_string();
+        let module =
+            crate::shader::parse(&origin, &text, language).map_err(|(off, msg)| match embedded
+                .clone()
+            {
+                Some(span) => {
+                    let at = code_offset(src.text, span, &text, off);
+                    src.err(at..at, msg)
+                }
+                None => Src {
+                    file: &path,
+                    text: &text,
+                }
+                .err(off..off, msg),
+            })?;
+        let entries = module.entry_points();
+        if entries.is_empty() {
+            return Err(src.err(
+                d.span(),
+                format!("shader `{name}` has no vertex or fragment entry point"),
+            ));
+        }
+        for (entry, stage) in &entries {
+            let at = |m: String| {
+                src.err(
+                    d.span(),
+                    format!("shader `{name}`, entry point `{entry}`: {m}"),
+                )
+            };
+            let program = module.program(entry).map_err(|e| at(e.to_string()))?;
+            let describe = format!(
+                "{} {} program `{entry}` of {}",
+                if glsl { "GLSL" } else { "WGSL" },
+                stage.name(),
+                path.file_name().and_then(|f| f.to_str()).unwrap_or("")
+            );
+            let info = crate::shader::check_program(&program, params, describe).map_err(at)?;
+            let mut names = vec![format!("{name}.{entry}")];
+            if entries.iter().filter(|(_, s)| s == stage).count() == 1 {
+                names.push(name.clone());
+            }
+            crate::shader::register(&mut registry, &names, program, info);
+        }
+    }
+    Ok(EffectPrograms::new(registry, files))
 }
 
 fn read_doc(src: &Src) -> Result<FileDoc> {
@@ -750,12 +920,24 @@ fn target_ref(
     }
 }
 
+/// The effect's own program names, then the registry's.
+fn names(mut local: Vec<String>, global: Vec<String>) -> Vec<String> {
+    local.extend(
+        global
+            .into_iter()
+            .filter(|g| !local.contains(g))
+            .collect::<Vec<_>>(),
+    );
+    local
+}
+
 fn read_pass(
     src: &Src,
     p: &Spanned<PassDoc>,
     targets: &[TargetDecl],
     params: &[ParamDecl],
     registry: &Registry,
+    local: &Registry,
 ) -> Result<Pass> {
     let span = p.span();
     let p = p.get_ref();
@@ -775,7 +957,11 @@ fn read_pass(
         }
     };
     let vertex = match &p.vertex {
-        Some(v) => program(v, "vertex", registry.vertex_names())?,
+        Some(v) => program(
+            v,
+            "vertex",
+            names(local.vertex_names(), registry.vertex_names()),
+        )?,
         None if p.draw.as_ref().is_some_and(|d| d.get_ref() == "fullscreen") => {
             "fullscreen".to_string()
         }
@@ -789,7 +975,13 @@ fn read_pass(
     let fragment = p
         .fragment
         .as_ref()
-        .map(|f| program(f, "fragment", registry.fragment_names()))
+        .map(|f| {
+            program(
+                f,
+                "fragment",
+                names(local.fragment_names(), registry.fragment_names()),
+            )
+        })
         .transpose()?;
     let draw = match &p.draw {
         Some(d) => pick(
@@ -901,9 +1093,15 @@ fn read_pass(
     ] {
         let Some(prog) = prog else { continue };
         let info = match stage {
-            "vertex" => registry.vertex_program(prog).map(|v| &v.info),
+            "vertex" => local
+                .vertex_program(prog)
+                .or_else(|| registry.vertex_program(prog))
+                .map(|v| &v.info),
             "geometry" => registry.geometry_program(prog).map(|g| &g.info),
-            _ => registry.fragment_program(prog).map(|f| &f.info),
+            _ => local
+                .fragment_program(prog)
+                .or_else(|| registry.fragment_program(prog))
+                .map(|f| &f.info),
         };
         let Some(info) = info else { continue };
         for (name, ty) in &info.params {

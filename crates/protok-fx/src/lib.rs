@@ -42,6 +42,7 @@ pub mod param;
 pub mod programs;
 pub mod registry;
 pub mod run;
+pub mod shader;
 pub mod texturing;
 pub mod variants;
 
@@ -118,6 +119,14 @@ pub const BUILTIN_INCLUDES: &[(&str, &str)] = &[
     (
         "surface.fxh.toml",
         include_str!("../effects/surface.fxh.toml"),
+    ),
+    (
+        "shaders/phong.wgsl",
+        include_str!("../effects/shaders/phong.wgsl"),
+    ),
+    (
+        "shaders/gooch.wgsl",
+        include_str!("../effects/shaders/gooch.wgsl"),
     ),
 ];
 

@@ -342,6 +342,8 @@ pub struct PassDraw<'a, 'b> {
     pub eye: Vec3,
     /// World to clip.
     pub view_projection: Mat4,
+    /// Seconds of animation time.
+    pub time: f32,
     /// The scene's background colour.
     pub background: Vec4,
     /// The scene's bounds (min, max).

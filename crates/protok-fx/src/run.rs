@@ -398,8 +398,10 @@ impl EffectRunner {
                     program: program.to_string(),
                     why: "not registered".into(),
                 };
-                let vprog = registry
+                let own = self.effect.programs.registry();
+                let vprog = own
                     .vertex_program(&pass.vertex)
+                    .or_else(|| registry.vertex_program(&pass.vertex))
                     .ok_or_else(|| not_registered(&pass.vertex))?;
                 let gprog = pass
                     .geometry
@@ -414,8 +416,8 @@ impl EffectRunner {
                     .fragment
                     .as_deref()
                     .map(|f| {
-                        registry
-                            .fragment_program(f)
+                        own.fragment_program(f)
+                            .or_else(|| registry.fragment_program(f))
                             .ok_or_else(|| not_registered(f))
                     })
                     .transpose()?;
@@ -599,6 +601,7 @@ impl EffectRunner {
                             light,
                             eye,
                             view_projection,
+                            time: self.time,
                             background: scene.background,
                             scene_bounds,
                             inputs: &inputs,

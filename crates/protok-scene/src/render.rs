@@ -15,8 +15,10 @@ use protok::{
 /// The most lights the standard program evaluates per fragment.
 pub const MAX_LIGHTS: usize = 16;
 
-/// A vertex as the standard program reads it.
-#[derive(Clone, Copy, Debug, Default)]
+/// A vertex as the standard program reads it. Its [`Varyings`] layout lists its fields in
+/// order: run-time programs read them as vertex inputs by location (0 position, 1 normal,
+/// 2 tangent, 3 uv0, 4 uv1, 5 colour).
+#[derive(Clone, Copy, Debug, Default, Varyings)]
 pub struct StdVertex {
     /// Object-space position.
     pub pos: Vec3,

@@ -1251,8 +1251,8 @@ fn math(fun: Fun, kind: Kind, x: u32, y: u32, z: u32) -> u32 {
                     }
                 }
                 Fun::Fma => p * q + r,
-                // As glam's lerp: a + (b - a) t.
-                Fun::Mix => p + (q - p) * r,
+                // WGSL's and glam's form: a (1 - t) + b t.
+                Fun::Mix => p * (1.0 - r) + q * r,
                 Fun::Step => {
                     if q >= p {
                         1.0

@@ -148,7 +148,7 @@ impl ShaderModule {
     }
 
     /// Lowers entry point `entry` for execution.
-    pub fn program(&self, entry: &str) -> Result<Program> {
+    pub fn program(&self, entry: &str) -> Result<Arc<Program>> {
         let index = self
             .module
             .entry_points
@@ -167,6 +167,6 @@ impl ShaderModule {
                         .join(", ")
                 ),
             })?;
-        crate::lower::lower(self, index)
+        crate::lower::lower(self, index).map(Arc::new)
     }
 }

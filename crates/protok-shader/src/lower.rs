@@ -70,6 +70,9 @@ pub struct UniformField {
     pub name: String,
     /// Its type.
     pub ty: FieldType,
+    /// Whether the entry point reads it (a uniform block shared by several entry points
+    /// holds fields some of them never read).
+    pub used: bool,
     pub(crate) slot: u32,
 }
 
@@ -251,6 +254,8 @@ struct Lower<'m> {
     samplers: Vec<SamplerBinding>,
     may_discard: bool,
     depth: u32,
+    /// Uniform registers read: (first, count).
+    uniform_reads: Vec<(u32, u32)>,
 }
 
 struct Inst<'f> {
@@ -290,9 +295,10 @@ pub(crate) fn lower(sm: &ShaderModule, index: usize) -> Result<Program> {
         samplers: Vec::new(),
         may_discard: false,
         depth: 0,
+        uniform_reads: Vec::new(),
     };
     let mut ops = Vec::new();
-    lw.lower_globals(&mut ops)?;
+    lw.lower_globals(&mut ops, sm.info.get_entry_point(index))?;
     let f = &ep.function;
     // Inputs.
     let mut inputs = Vec::new();
@@ -332,6 +338,13 @@ pub(crate) fn lower(sm: &ShaderModule, index: usize) -> Result<Program> {
     let finfo = sm.info.get_entry_point(index);
     let body = lw.lower_function(f, finfo, args, result)?;
     ops.extend(body);
+    for u in lw.uniforms.iter_mut() {
+        let (a, n) = (u.slot, u.ty.components() as u32);
+        u.used = lw
+            .uniform_reads
+            .iter()
+            .any(|&(b, m)| b < a + n && a < b.saturating_add(m));
+    }
     Ok(Program {
         stage,
         origin: sm.origin.clone(),
@@ -453,7 +466,12 @@ impl<'m> Lower<'m> {
     fn uniform_fields(&mut self, name: String, ty: Handle<naga::Type>, slot: u32) -> Result<()> {
         let inner = &self.m.types[ty].inner;
         if let Some(ft) = self.field_type(inner) {
-            self.uniforms.push(UniformField { name, ty: ft, slot });
+            self.uniforms.push(UniformField {
+                name,
+                ty: ft,
+                used: false,
+                slot,
+            });
             return Ok(());
         }
         match *inner {
@@ -486,7 +504,7 @@ impl<'m> Lower<'m> {
         }
     }
 
-    fn lower_globals(&mut self, ops: &mut Vec<Op>) -> Result<()> {
+    fn lower_globals(&mut self, ops: &mut Vec<Op>, ep: &FunctionInfo) -> Result<()> {
         let m = self.m;
         for (h, g) in m.global_variables.iter() {
             let name = g
@@ -494,6 +512,12 @@ impl<'m> Lower<'m> {
                 .clone()
                 .unwrap_or_else(|| format!("global{}", h.index()));
             let inner = &m.types[g.ty].inner;
+            // Globals the entry point never touches (a module shared by several entry
+            // points) bind nothing.
+            if ep[h].is_empty() {
+                self.globals.push(Val::None);
+                continue;
+            }
             let v = match (g.space, inner) {
                 (_, TypeInner::Image { dim, arrayed, class }) => {
                     let dim = match (dim, arrayed) {
@@ -1098,7 +1122,22 @@ impl<'m> Lower<'m> {
                     n,
                     off: None,
                     readonly: true,
-                } => Val::Reg { slot: base, n },
+                } => {
+                    self.uniform_reads.push((base, n));
+                    Val::Reg { slot: base, n }
+                }
+                Val::Ptr {
+                    base,
+                    n,
+                    off: Some(off),
+                    readonly: true,
+                } => {
+                    // A dynamic index into a uniform: any field may be read.
+                    self.uniform_reads.push((0, u32::MAX));
+                    let dst = self.alloc(n);
+                    ops.push(Op::LoadDyn { dst, base, n, off });
+                    Val::Reg { slot: dst, n }
+                }
                 Val::Ptr {
                     base, n, off: None, ..
                 } => {

@@ -10,6 +10,7 @@ use protok::{
 };
 use std::cell::RefCell;
 use std::marker::PhantomData;
+use std::sync::Arc;
 
 /// A texture (or a render target read as one) bound to a program.
 #[derive(Clone, Copy, Debug)]
@@ -111,7 +112,7 @@ impl TextureRef<'_> {
 /// ```
 #[derive(Clone, Debug)]
 pub struct Bindings<'a> {
-    program: &'a Program,
+    program: Arc<Program>,
     regs: Vec<Lane>,
     textures: Vec<Option<TextureRef<'a>>>,
     samplers: Vec<Sampler>,
@@ -119,9 +120,9 @@ pub struct Bindings<'a> {
 
 impl<'a> Bindings<'a> {
     /// Zero uniforms, no textures, default (trilinear) samplers.
-    pub fn new(program: &'a Program) -> Bindings<'a> {
+    pub fn new(program: &Arc<Program>) -> Bindings<'a> {
         Bindings {
-            program,
+            program: program.clone(),
             regs: program.template.clone(),
             textures: vec![None; program.textures.len()],
             samplers: vec![Sampler::TRILINEAR; program.samplers.len()],
@@ -129,8 +130,8 @@ impl<'a> Bindings<'a> {
     }
 
     /// The program.
-    pub fn program(&self) -> &'a Program {
-        self.program
+    pub fn program(&self) -> &Arc<Program> {
+        &self.program
     }
 
     fn field(&self, name: &str, n: usize) -> Result<(u32, FieldType)> {
@@ -367,7 +368,7 @@ fn wrong_stage(program: &Program, want: Stage) -> Error {
 /// A vertex program: reads vertices of type `Vtx` (location `k` = the `k`-th field of
 /// `Vtx`'s [`Varyings`] layout) and writes varyings `V` (location `k` = its `k`-th field).
 pub struct ProgramVs<'a, Vtx, V> {
-    bindings: &'a Bindings<'a>,
+    bindings: Bindings<'a>,
     textures: Vec<TextureRef<'a>>,
     inputs: Vec<(u32, u32, usize)>,
     outputs: Vec<(u32, u32, usize)>,
@@ -378,8 +379,9 @@ pub struct ProgramVs<'a, Vtx, V> {
 
 impl<'a, Vtx: Varyings, V: Varyings> ProgramVs<'a, Vtx, V> {
     /// The vertex stage of `bindings`' program; checks the locations against the types.
-    pub fn new(bindings: &'a Bindings<'a>) -> Result<Self> {
-        let p = bindings.program;
+    pub fn new(bindings: Bindings<'a>) -> Result<Self> {
+        let p = bindings.program.clone();
+        let p = &*p;
         if p.stage != Stage::Vertex {
             return Err(wrong_stage(p, Stage::Vertex));
         }
@@ -400,12 +402,12 @@ impl<'a, Vtx: Varyings, V: Varyings> ProgramVs<'a, Vtx, V> {
             .map(|m| m.slot)
             .unwrap_or(0);
         Ok(ProgramVs {
-            bindings,
             textures: bindings.bound_textures()?,
             inputs: location_map::<Vtx>(p, &p.inputs, "vertex")?,
             outputs: location_map::<V>(p, &p.outputs, "varyings struct")?,
             builtins_in,
             position,
+            bindings,
             _types: PhantomData,
         })
     }
@@ -415,7 +417,7 @@ impl<Vtx: Varyings, V: Varyings> VertexShader for ProgramVs<'_, Vtx, V> {
     type Vertex = Vtx;
     type Varyings = V;
     fn shade(&self, v: &Vtx, ids: VertexIds) -> VertexOutput<V> {
-        let b = self.bindings;
+        let b = &self.bindings;
         invoke(
             &b.regs,
             &b.program.ops,
@@ -478,7 +480,7 @@ impl<const N: usize> FragmentOutput for ProgramOutput<N> {
 /// A fragment program on varyings `V` (location `k` = the `k`-th field), writing `N` colour
 /// targets; `DEPTH` when the program writes `frag_depth` (it turns early depth tests off).
 pub struct ProgramFs<'a, V, const N: usize = 1, const DEPTH: bool = false> {
-    bindings: &'a Bindings<'a>,
+    bindings: Bindings<'a>,
     textures: Vec<TextureRef<'a>>,
     inputs: Vec<(u32, u32, usize)>,
     builtins_in: Vec<(u32, Builtin)>,
@@ -489,8 +491,9 @@ pub struct ProgramFs<'a, V, const N: usize = 1, const DEPTH: bool = false> {
 
 impl<'a, V: Varyings, const N: usize, const DEPTH: bool> ProgramFs<'a, V, N, DEPTH> {
     /// The fragment stage of `bindings`' program; checks locations, targets and depth.
-    pub fn new(bindings: &'a Bindings<'a>) -> Result<Self> {
-        let p = bindings.program;
+    pub fn new(bindings: Bindings<'a>) -> Result<Self> {
+        let p = bindings.program.clone();
+        let p = &*p;
         if p.stage != Stage::Fragment {
             return Err(wrong_stage(p, Stage::Fragment));
         }
@@ -524,7 +527,6 @@ impl<'a, V: Varyings, const N: usize, const DEPTH: bool> ProgramFs<'a, V, N, DEP
             .find(|m| m.io == Io::Builtin(Builtin::FragDepth))
             .map(|m| m.slot);
         Ok(ProgramFs {
-            bindings,
             textures: bindings.bound_textures()?,
             inputs: location_map::<V>(p, &p.inputs, "varyings struct")?,
             builtins_in: p
@@ -537,6 +539,7 @@ impl<'a, V: Varyings, const N: usize, const DEPTH: bool> ProgramFs<'a, V, N, DEP
                 .collect(),
             colors,
             depth,
+            bindings,
             _v: PhantomData,
         })
     }
@@ -555,7 +558,7 @@ impl<V: Varyings, const N: usize, const DEPTH: bool> FragmentShader for ProgramF
     }
 
     fn shade_quad(&self, quad: &Quad<V>, live: u8) -> [Option<Self::Output>; 4] {
-        let b = self.bindings;
+        let b = &self.bindings;
         invoke(
             &b.regs,
             &b.program.ops,

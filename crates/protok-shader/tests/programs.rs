@@ -110,7 +110,7 @@ fn render_wgsl(src: &str, verts: &[Vert], threads: usize, binds: &Binds) -> Vec<
     let vm = module(PASS_VS);
     let vp = vm.program("vs").unwrap();
     let vb = Bindings::new(&vp);
-    let vs = ProgramVs::<Vert, Vec4>::new(&vb).unwrap();
+    let vs = ProgramVs::<Vert, Vec4>::new(vb.clone()).unwrap();
     let fm = module(src);
     let fp = fm.program("fs").unwrap();
     let mut fb = Bindings::new(&fp);
@@ -123,7 +123,7 @@ fn render_wgsl(src: &str, verts: &[Vert], threads: usize, binds: &Binds) -> Vec<
     for (n, v) in &binds.samplers {
         fb.bind_sampler(n, *v).unwrap();
     }
-    let fs = ProgramFs::<Vec4>::new(&fb).unwrap();
+    let fs = ProgramFs::<Vec4>::new(fb.clone()).unwrap();
     let mut t = target();
     Device::new(threads)
         .unwrap()
@@ -275,7 +275,7 @@ fn program_on_screen(src: &str) -> Vec<Vec4> {
     let fm = module(src);
     let fp = fm.program("fs").unwrap();
     let fb = Bindings::new(&fp);
-    let fs = ProgramFs::<Vec4>::new(&fb).unwrap();
+    let fs = ProgramFs::<Vec4>::new(fb.clone()).unwrap();
     let mut t = target();
     Device::new(2)
         .unwrap()
@@ -402,7 +402,7 @@ fn math_matrices_and_builtin_functions_follow_their_formulas() {
         .unwrap();
     fb.set_floats("v", &[1.0, 0.0, 2.0]).unwrap();
     fb.set_ints("k", &[3]).unwrap();
-    let fs = ProgramFs::<Vec4>::new(&fb).unwrap();
+    let fs = ProgramFs::<Vec4>::new(fb.clone()).unwrap();
     let mut t = target();
     Device::new(1)
         .unwrap()
@@ -435,9 +435,9 @@ fn several_targets_and_frag_depth() {
     assert_eq!(fp.color_outputs(), 2);
     assert!(fp.writes_depth());
     let fb = Bindings::new(&fp);
-    assert!(ProgramFs::<Vec4, 2, false>::new(&fb).is_err());
-    assert!(ProgramFs::<Vec4, 1, true>::new(&fb).is_err());
-    let fs = ProgramFs::<Vec4, 2, true>::new(&fb).unwrap();
+    assert!(ProgramFs::<Vec4, 2, false>::new(fb.clone()).is_err());
+    assert!(ProgramFs::<Vec4, 1, true>::new(fb.clone()).is_err());
+    let fs = ProgramFs::<Vec4, 2, true>::new(fb.clone()).unwrap();
     let mut a = target();
     let mut b = target();
     let mut d = DepthStencilTarget::new(W, H, DepthFormat::D32Float).unwrap();
@@ -485,7 +485,7 @@ fn glsl_programs_run_through_the_same_engine() {
     let p = m.program("main").unwrap();
     let mut b = Bindings::new(&p);
     b.set_floats("gain", &[1.5]).unwrap();
-    let fs = ProgramFs::<Vec4>::new(&b).unwrap();
+    let fs = ProgramFs::<Vec4>::new(b.clone()).unwrap();
     let verts = triangle(attrs(), [1.0, 2.5, 0.7]);
     let mut t = target();
     Device::new(2)
@@ -550,7 +550,7 @@ fn endless_loops_end() {
     let fm = module(src);
     let fp = fm.program("fs").unwrap();
     let fb = Bindings::new(&fp);
-    let fs = ProgramFs::<Vec4>::new(&fb).unwrap();
+    let fs = ProgramFs::<Vec4>::new(fb.clone()).unwrap();
     let mut t = ColorTarget::new(2, 2, ColorFormat::Rgba32Float).unwrap();
     Device::new(1)
         .unwrap()

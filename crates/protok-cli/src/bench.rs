@@ -27,6 +27,7 @@ pub const WORKLOADS: &[&str] = &[
     "fill",
     "tris",
     "phong_tex",
+    "phong_tex_wgsl",
     "shadow",
     "blend",
     "tex_bilinear",
@@ -429,6 +430,54 @@ pub fn run(name: &str, device: &Device, opts: &BenchOptions) -> Result<BenchResu
                 &p,
                 &PassThrough,
                 &ColorTimesTexture { texture: None },
+                &draw,
+            )
+            .map_err(err)?;
+            (t, Vec::new(), (idx.len() / 3) as u64, None)
+        }
+        "phong_tex_wgsl" => {
+            // phong_tex with its fragment program in WGSL, run by protok-shader's engine.
+            let (v, idx) = sphere(256, 512);
+            let tex = bench_checker();
+            let eye = DVec3::new(0.0, 0.0, 2.0);
+            let vs = PhongVs {
+                mvp: to_f32(camera(eye, DVec3::ZERO)),
+                light: Mat4::IDENTITY,
+            };
+            let serr = |e: protok_shader::Error| format!("{name}: {e}");
+            let module = protok_shader::ShaderModule::parse(
+                "phong_tex.wgsl",
+                crate::programs::PHONG_TEX_WGSL,
+                protok_shader::Language::Wgsl,
+            )
+            .map_err(serr)?;
+            let program = module.program("fs").map_err(serr)?;
+            let mut b = protok_shader::Bindings::new(&program);
+            b.set_floats("eye", &eye.as_vec3().to_array())
+                .map_err(serr)?;
+            b.set_floats(
+                "light_dir",
+                &Vec3::new(1.0, 2.0, 1.0).normalize().to_array(),
+            )
+            .map_err(serr)?;
+            b.bind_texture("albedo", protok_shader::TextureRef::Texture(&tex))
+                .map_err(serr)?;
+            b.bind_sampler("albedo_sampler", Sampler::TRILINEAR)
+                .map_err(serr)?;
+            let fs =
+                protok_shader::ProgramFs::<crate::programs::PhongVaryings>::new(b).map_err(serr)?;
+            let mut p = gl_pipeline();
+            p.depth_stencil = DepthStencilState::LESS_WRITE;
+            p.raster.cull = CullMode::Back;
+            let draw = Draw::new(&v).indexed(Indices::U32(&idx));
+            let t = one_draw(
+                device,
+                opts,
+                &mut color,
+                Some(&mut depth),
+                &p,
+                &vs,
+                &fs,
                 &draw,
             )
             .map_err(err)?;

@@ -144,6 +144,32 @@ pub struct MeshVertex {
     pub uv: Vec2,
 }
 
+/// The fragment program of [`PhongFs`] (without the shadow) in WGSL: the `phong_tex_wgsl`
+/// workload. Varyings by location: 0 position, 1 normal, 2 uv (of [`PhongVaryings`]).
+pub const PHONG_TEX_WGSL: &str = "
+struct U { eye: vec3<f32>, light_dir: vec3<f32> };
+@group(0) @binding(0) var<uniform> u: U;
+@group(0) @binding(1) var albedo: texture_2d<f32>;
+@group(0) @binding(2) var albedo_sampler: sampler;
+
+@fragment
+fn fs(@location(0) pos: vec3<f32>, @location(1) nrm: vec3<f32>, @location(2) uv: vec2<f32>)
+    -> @location(0) vec4<f32> {
+    let n = normalize(nrm);
+    let view = normalize(u.eye - pos);
+    let l = u.light_dir;
+    let h = normalize(l + view);
+    let ndl = max(dot(n, l), 0.0);
+    var spec = 0.0;
+    if ndl > 0.0 {
+        spec = pow(max(dot(n, h), 0.0), 32.0);
+    }
+    let c = textureSample(albedo, albedo_sampler, uv);
+    let rgb = c.xyz * (vec3<f32>(0.1) + ndl * vec3<f32>(1.0)) + spec * vec3<f32>(0.5);
+    return vec4<f32>(rgb, 1.0);
+}
+";
+
 /// Varyings of the Blinn-Phong benchmark program.
 #[derive(Clone, Copy, Debug, Default, Varyings)]
 pub struct PhongVaryings {

@@ -28,6 +28,7 @@ pub const WORKLOADS: &[&str] = &[
     "tris",
     "phong_tex",
     "phong_tex_wgsl",
+    "phong_tex_wgsl_interp",
     "shadow",
     "blend",
     "tex_bilinear",
@@ -435,8 +436,14 @@ pub fn run(name: &str, device: &Device, opts: &BenchOptions) -> Result<BenchResu
             .map_err(err)?;
             (t, Vec::new(), (idx.len() / 3) as u64, None)
         }
-        "phong_tex_wgsl" => {
-            // phong_tex with its fragment program in WGSL, run by protok-shader's engine.
+        "phong_tex_wgsl" | "phong_tex_wgsl_interp" => {
+            // phong_tex with its fragment program in WGSL: compiled by the JIT, or run by
+            // the interpreter (`_interp`).
+            let engine = if name.ends_with("_interp") {
+                protok_shader::Engine::Interpreter
+            } else {
+                protok_shader::Engine::Jit
+            };
             let (v, idx) = sphere(256, 512);
             let tex = bench_checker();
             let eye = DVec3::new(0.0, 0.0, 2.0);
@@ -451,7 +458,10 @@ pub fn run(name: &str, device: &Device, opts: &BenchOptions) -> Result<BenchResu
                 protok_shader::Language::Wgsl,
             )
             .map_err(serr)?;
-            let program = module.program("fs").map_err(serr)?;
+            let program = module.program_with("fs", engine).map_err(serr)?;
+            if let Some(why) = program.jit_fallback() {
+                return Err(format!("{name}: the JIT cannot compile the program: {why}"));
+            }
             let mut b = protok_shader::Bindings::new(&program);
             b.set_floats("eye", &eye.as_vec3().to_array())
                 .map_err(serr)?;

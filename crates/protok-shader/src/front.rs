@@ -1,5 +1,5 @@
 //! Front ends: WGSL and GLSL source to a validated naga module, errors with their location.
-use crate::{Error, Program, Result};
+use crate::{Engine, Error, Program, Result};
 use naga::valid::{Capabilities, ModuleInfo, ValidationFlags, Validator};
 use std::sync::Arc;
 
@@ -147,8 +147,27 @@ impl ShaderModule {
             .collect()
     }
 
-    /// Lowers entry point `entry` for execution.
+    /// Lowers entry point `entry` for execution by the default engine: the JIT, or the
+    /// interpreter where the JIT cannot compile it ([`Program::jit_fallback`] says why), or
+    /// the engine `PROTOK_SHADER_ENGINE` names (`jit`, `interpreter`).
     pub fn program(&self, entry: &str) -> Result<Arc<Program>> {
+        let engine = std::env::var("PROTOK_SHADER_ENGINE")
+            .ok()
+            .and_then(|e| Engine::from_name(&e))
+            .unwrap_or(Engine::Jit);
+        self.program_with(entry, engine)
+    }
+
+    /// Lowers entry point `entry` for `engine`.
+    pub fn program_with(&self, entry: &str, engine: Engine) -> Result<Arc<Program>> {
+        let p = self.lower(entry)?;
+        Ok(Arc::new(match engine {
+            Engine::Interpreter => p,
+            Engine::Jit => p.with_engine(Engine::Jit),
+        }))
+    }
+
+    fn lower(&self, entry: &str) -> Result<Program> {
         let index = self
             .module
             .entry_points
@@ -167,6 +186,6 @@ impl ShaderModule {
                         .join(", ")
                 ),
             })?;
-        crate::lower::lower(self, index).map(Arc::new)
+        crate::lower::lower(self, index)
     }
 }

@@ -41,12 +41,13 @@
 //! ```
 mod exec;
 mod front;
+mod jit;
 mod lower;
 mod stage;
 
 pub use front::{Language, ShaderModule, Stage};
 pub use lower::{
-    Builtin, FieldType, Program, SamplerBinding, TextureBinding, TextureDim, UniformField,
+    Builtin, Engine, FieldType, Program, SamplerBinding, TextureBinding, TextureDim, UniformField,
 };
 pub use stage::{Bindings, ProgramFs, ProgramVs, TextureRef};
 

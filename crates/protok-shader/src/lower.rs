@@ -152,9 +152,70 @@ pub struct Program {
     pub(crate) inputs: Vec<IoMap>,
     pub(crate) outputs: Vec<IoMap>,
     pub(crate) may_discard: bool,
+    pub(crate) jit: Option<std::sync::Arc<crate::jit::JitCode>>,
+    pub(crate) jit_fallback: Option<String>,
+}
+
+/// Which engine runs a program.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Engine {
+    /// The reference: the register program interpreted, operation by operation.
+    Interpreter,
+    /// The register program compiled by Cranelift to native SIMD code.
+    Jit,
+}
+
+impl Engine {
+    /// The engine's name (`interpreter`, `jit`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Engine::Interpreter => "interpreter",
+            Engine::Jit => "jit",
+        }
+    }
+    /// The engine of a name.
+    pub fn from_name(n: &str) -> Option<Engine> {
+        match n {
+            "interpreter" => Some(Engine::Interpreter),
+            "jit" => Some(Engine::Jit),
+            _ => None,
+        }
+    }
 }
 
 impl Program {
+    /// The engine that runs it.
+    pub fn engine(&self) -> Engine {
+        if self.jit.is_some() {
+            Engine::Jit
+        } else {
+            Engine::Interpreter
+        }
+    }
+    /// Why the JIT was asked for and the interpreter runs the program instead.
+    pub fn jit_fallback(&self) -> Option<&str> {
+        self.jit_fallback.as_deref()
+    }
+    /// The program compiled for `engine` (the JIT falls back to the interpreter, reported by
+    /// [`Program::jit_fallback`], where it cannot compile it).
+    pub fn with_engine(&self, engine: Engine) -> Program {
+        let mut p = self.clone();
+        match engine {
+            Engine::Interpreter => {
+                p.jit = None;
+                p.jit_fallback = None;
+            }
+            Engine::Jit if p.jit.is_none() => match crate::jit::compile(&p.ops, p.template.len()) {
+                Ok(code) => {
+                    p.jit = Some(std::sync::Arc::new(code));
+                    p.jit_fallback = None;
+                }
+                Err(e) => p.jit_fallback = Some(e),
+            },
+            Engine::Jit => {}
+        }
+        p
+    }
     /// The stage.
     pub fn stage(&self) -> Stage {
         self.stage
@@ -357,6 +418,8 @@ pub(crate) fn lower(sm: &ShaderModule, index: usize) -> Result<Program> {
         inputs,
         outputs,
         may_discard: lw.may_discard,
+        jit: None,
+        jit_fallback: None,
     })
 }
 

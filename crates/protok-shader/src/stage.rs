@@ -271,8 +271,8 @@ thread_local! {
 /// Runs `program` on registers initialised from `template`; `setup` writes the inputs,
 /// `finish` reads the outputs. Returns what `finish` returns.
 fn invoke<R>(
+    program: &Program,
     template: &[Lane],
-    ops: &[exec::Op],
     textures: &[TextureRef],
     samplers: &[Sampler],
     lower_left: bool,
@@ -285,15 +285,20 @@ fn invoke<R>(
         regs.clear();
         regs.extend_from_slice(template);
         setup(&mut regs);
-        let mut cx = Ctx {
-            regs: &mut regs,
-            textures,
-            samplers,
-            lower_left,
-            killed: 0,
+        let killed = match &program.jit {
+            Some(code) => code.run(&mut regs, textures, samplers, lower_left, mask),
+            None => {
+                let mut cx = Ctx {
+                    regs: &mut regs,
+                    textures,
+                    samplers,
+                    lower_left,
+                    killed: 0,
+                };
+                exec::run(&program.ops, &mut cx, mask);
+                cx.killed
+            }
         };
-        exec::run(ops, &mut cx, mask);
-        let killed = cx.killed;
         finish(&regs, killed)
     })
 }
@@ -419,8 +424,8 @@ impl<Vtx: Varyings, V: Varyings> VertexShader for ProgramVs<'_, Vtx, V> {
     fn shade(&self, v: &Vtx, ids: VertexIds) -> VertexOutput<V> {
         let b = &self.bindings;
         invoke(
+            &b.program,
             &b.regs,
-            &b.program.ops,
             &self.textures,
             &b.samplers,
             false,
@@ -560,8 +565,8 @@ impl<V: Varyings, const N: usize, const DEPTH: bool> FragmentShader for ProgramF
     fn shade_quad(&self, quad: &Quad<V>, live: u8) -> [Option<Self::Output>; 4] {
         let b = &self.bindings;
         invoke(
+            &b.program,
             &b.regs,
-            &b.program.ops,
             &self.textures,
             &b.samplers,
             quad.lower_left,

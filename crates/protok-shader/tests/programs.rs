@@ -33,6 +33,17 @@ struct Out { @builtin(position) pos: vec4<f32>, @location(0) attr: vec4<f32> };
     return o;
 }";
 
+/// Every program here runs on the JIT (the default engine); `engines.rs` checks the
+/// interpreter writes the same bits.
+fn assert_jit(p: &protok_shader::Program) {
+    assert_eq!(
+        p.engine(),
+        protok_shader::Engine::Jit,
+        "{:?}",
+        p.jit_fallback()
+    );
+}
+
 fn module(src: &str) -> ShaderModule {
     match ShaderModule::parse("test.wgsl", src, Language::Wgsl) {
         Ok(m) => m,
@@ -109,10 +120,12 @@ struct Binds<'t> {
 fn render_wgsl(src: &str, verts: &[Vert], threads: usize, binds: &Binds) -> Vec<Vec4> {
     let vm = module(PASS_VS);
     let vp = vm.program("vs").unwrap();
+    assert_jit(&vp);
     let vb = Bindings::new(&vp);
     let vs = ProgramVs::<Vert, Vec4>::new(vb.clone()).unwrap();
     let fm = module(src);
     let fp = fm.program("fs").unwrap();
+    assert_jit(&fp);
     let mut fb = Bindings::new(&fp);
     for (n, v) in &binds.floats {
         fb.set_floats(n, v).unwrap();
@@ -274,6 +287,7 @@ fn screen() -> Vec<Vert> {
 fn program_on_screen(src: &str) -> Vec<Vec4> {
     let fm = module(src);
     let fp = fm.program("fs").unwrap();
+    assert_jit(&fp);
     let fb = Bindings::new(&fp);
     let fs = ProgramFs::<Vec4>::new(fb.clone()).unwrap();
     let mut t = target();
@@ -396,6 +410,7 @@ fn math_matrices_and_builtin_functions_follow_their_formulas() {
         }";
     let fm = module(src);
     let fp = fm.program("fs").unwrap();
+    assert_jit(&fp);
     let mut fb = Bindings::new(&fp);
     // Columns (1,2,3), (4,5,6), (7,8,9).
     fb.set_floats("m", &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0])
@@ -432,6 +447,7 @@ fn several_targets_and_frag_depth() {
         }";
     let fm = module(src);
     let fp = fm.program("fs").unwrap();
+    assert_jit(&fp);
     assert_eq!(fp.color_outputs(), 2);
     assert!(fp.writes_depth());
     let fb = Bindings::new(&fp);
@@ -483,6 +499,7 @@ fn glsl_programs_run_through_the_same_engine() {
     )
     .unwrap_or_else(|e| panic!("{e}"));
     let p = m.program("main").unwrap();
+    assert_jit(&p);
     let mut b = Bindings::new(&p);
     b.set_floats("gain", &[1.5]).unwrap();
     let fs = ProgramFs::<Vec4>::new(b.clone()).unwrap();
@@ -549,6 +566,7 @@ fn endless_loops_end() {
         }";
     let fm = module(src);
     let fp = fm.program("fs").unwrap();
+    assert_jit(&fp);
     let fb = Bindings::new(&fp);
     let fs = ProgramFs::<Vec4>::new(fb.clone()).unwrap();
     let mut t = ColorTarget::new(2, 2, ColorFormat::Rgba32Float).unwrap();

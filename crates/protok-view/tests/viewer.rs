@@ -282,3 +282,37 @@ fn a_script_drives_the_viewer() {
     let e = r.after_frame(&mut v).unwrap_err();
     assert!(e.starts_with("bad.script:2:"), "{e}");
 }
+
+#[test]
+fn saving_a_wgsl_program_reloads_it_and_a_broken_one_shows_its_line() {
+    let dir = scratch("wgsl");
+    let file = dir.join("mine.fx.toml");
+    std::fs::write(
+        &file,
+        "[effect]\nname = \"mine\"\n\n[[technique]]\nname = \"main\"\n\n[[technique.pass]]\nname = \"shade\"\nfragment = \"mine\"\n\n[[shader]]\nname = \"mine\"\nfile = \"mine.wgsl\"\n",
+    )
+    .unwrap();
+    let wgsl = dir.join("mine.wgsl");
+    let normals = "@fragment\nfn fs(@location(1) n: vec3<f32>) -> @location(0) vec4<f32> {\n    return vec4<f32>(normalize(n) * 0.5 + 0.5, 1.0);\n}\n";
+    std::fs::write(&wgsl, normals).unwrap();
+    let mut v = viewer("sphere", file.to_str().unwrap());
+    assert!(v.effect.error.is_none(), "{:?}", v.effect.error);
+    let first = frame(&mut v);
+    // Saving the shader (not the effect file) reloads the effect.
+    write_atomically(
+        &wgsl,
+        &normals.replace("normalize(n) * 0.5 + 0.5", "vec3<f32>(1.0, 0.0, 0.0)"),
+    );
+    let red = frames_until_reload(&mut v, 0);
+    assert!(v.effect.error.is_none(), "{:?}", v.effect.error);
+    assert!(differing(&first, &red, VIEW.0, VIEW.1) > 2000);
+    // A broken program: its file, line and column, and the last good one keeps running.
+    write_atomically(
+        &wgsl,
+        "@fragment\nfn fs() -> @location(0) vec4<f32> {\n    return vec4<f32>(1.0, 0.0) +;\n}\n",
+    );
+    let shown = frames_until_reload(&mut v, 1);
+    let e = v.effect.error.clone().expect("an error");
+    assert!(e.contains("mine.wgsl:3:"), "{e}");
+    assert_eq!(differing(&red, &shown, VIEW.0, VIEW.1), 0);
+}

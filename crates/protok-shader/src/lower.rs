@@ -1002,6 +1002,42 @@ impl<'m> Lower<'m> {
         }
     }
 
+    /// `x^e` for a constant integer exponent by squaring, as shader compilers (and Rust's
+    /// `powi`) evaluate a constant exponent: `res *= square` for each set bit, low first.
+    fn pow_by_squaring(&mut self, ops: &mut Vec<Op>, x: u32, n: u32, e: u32) -> Val {
+        let mul = |lw: &mut Self, ops: &mut Vec<Op>, a: u32, b: u32| {
+            let dst = lw.alloc(n);
+            ops.push(Op::Bin {
+                op: BinOp::Mul,
+                kind: Kind::F,
+                dst,
+                a,
+                b,
+                n,
+                sa: false,
+                sb: false,
+            });
+            dst
+        };
+        let (mut res, mut square, mut e) = (None, x, e);
+        while e > 0 {
+            if e & 1 == 1 {
+                res = Some(match res {
+                    None => square,
+                    Some(r) => mul(self, ops, r, square),
+                });
+            }
+            e >>= 1;
+            if e > 0 {
+                square = mul(self, ops, square, square);
+            }
+        }
+        Val::Reg {
+            slot: res.unwrap_or(x),
+            n,
+        }
+    }
+
     fn tmp_splat(&mut self, ops: &mut Vec<Op>, src: (u32, u32), n: u32) -> u32 {
         if src.1 >= n {
             return src.0;
@@ -1565,6 +1601,11 @@ impl<'m> Lower<'m> {
         let arg = |i: usize| arg_regs[i].clone();
         let kind = self.kind(inst, a0)?;
         let n = self.inner_size(self.inner(inst, h))?;
+        if let (M::Pow, Some(e)) = (fun, args[1].and_then(|e| const_float(inst.func, e))) {
+            if e.fract() == 0.0 && (1.0..=64.0).contains(&e) {
+                return Ok(self.pow_by_squaring(ops, a, n, e as u32));
+            }
+        }
         let dst = self.alloc(n);
         let op = match fun {
             M::Dot => Op::Dot {
@@ -1694,6 +1735,16 @@ impl<'m> Lower<'m> {
         };
         ops.push(op);
         Ok(Val::Reg { slot: dst, n })
+    }
+}
+
+/// The value of a float literal (or of a splat of one).
+fn const_float(func: &Function, h: Handle<Expression>) -> Option<f32> {
+    match func.expressions[h] {
+        Expression::Literal(Literal::F32(v)) => Some(v),
+        Expression::Literal(Literal::AbstractFloat(v)) => Some(v as f32),
+        Expression::Splat { value, .. } => const_float(func, value),
+        _ => None,
     }
 }
 

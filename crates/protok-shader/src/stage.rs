@@ -282,8 +282,12 @@ fn invoke<R>(
 ) -> R {
     SCRATCH.with(|s| {
         let mut regs = s.borrow_mut();
-        regs.clear();
-        regs.extend_from_slice(template);
+        if regs.len() == template.len() {
+            regs.copy_from_slice(template);
+        } else {
+            regs.clear();
+            regs.extend_from_slice(template);
+        }
         setup(&mut regs);
         let killed = match &program.jit {
             Some(code) => code.run(&mut regs, textures, samplers, lower_left, mask),
@@ -345,7 +349,7 @@ fn location_map<V: Varyings>(
     Ok(out)
 }
 
-const MAX_LANES: usize = 256;
+const MAX_LANES: usize = 64;
 
 fn check_lanes<V: Varyings>(program: &Program) -> Result<()> {
     if V::LANES > MAX_LANES {
@@ -487,7 +491,8 @@ impl<const N: usize> FragmentOutput for ProgramOutput<N> {
 pub struct ProgramFs<'a, V, const N: usize = 1, const DEPTH: bool = false> {
     bindings: Bindings<'a>,
     textures: Vec<TextureRef<'a>>,
-    inputs: Vec<(u32, u32, usize)>,
+    /// (register, lane of the varyings) of every input component.
+    flat_inputs: Vec<(usize, usize)>,
     builtins_in: Vec<(u32, Builtin)>,
     colors: Vec<(u32, u32, usize)>,
     depth: Option<u32>,
@@ -531,9 +536,13 @@ impl<'a, V: Varyings, const N: usize, const DEPTH: bool> ProgramFs<'a, V, N, DEP
             .iter()
             .find(|m| m.io == Io::Builtin(Builtin::FragDepth))
             .map(|m| m.slot);
+        let flat_inputs = location_map::<V>(p, &p.inputs, "varyings struct")?
+            .into_iter()
+            .flat_map(|(slot, n, off)| (0..n as usize).map(move |c| (slot as usize + c, off + c)))
+            .collect();
         Ok(ProgramFs {
             textures: bindings.bound_textures()?,
-            inputs: location_map::<V>(p, &p.inputs, "varyings struct")?,
+            flat_inputs,
             builtins_in: p
                 .inputs
                 .iter()
@@ -575,10 +584,8 @@ impl<V: Varyings, const N: usize, const DEPTH: bool> FragmentShader for ProgramF
                 let mut lanes = [0f32; MAX_LANES];
                 for l in 0..4 {
                     quad.varyings[l].write_lanes(&mut lanes[..V::LANES]);
-                    for &(slot, n, off) in &self.inputs {
-                        for c in 0..n as usize {
-                            regs[slot as usize + c][l] = lanes[off + c].to_bits();
-                        }
+                    for &(slot, off) in &self.flat_inputs {
+                        regs[slot][l] = lanes[off].to_bits();
                     }
                 }
                 for &(slot, bi) in &self.builtins_in {

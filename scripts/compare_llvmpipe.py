@@ -12,6 +12,8 @@ the reported ratio is the median of the per-round ratios, because these machines
 import argparse, json, os, statistics, subprocess, sys, platform, datetime
 
 WORKLOADS = ["fill", "tris", "phong_tex", "shadow", "blend"]  # the ones bench.py runs
+# protok workloads that do a peer workload's work another way: (protok name, peer name).
+VARIANTS = {"phong_tex_wgsl": "phong_tex", "phong_tex_wgsl_interp": "phong_tex"}
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
@@ -26,7 +28,7 @@ def main():
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--frames", type=int, default=5)
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
-    ap.add_argument("--only", action="append", choices=WORKLOADS)
+    ap.add_argument("--only", action="append", choices=WORKLOADS + list(VARIANTS))
     a = ap.parse_args()
     protok = os.path.join(ROOT, "target", "release", "protok")
     bench_py = os.path.join(a.anchor, "bench.py")
@@ -38,7 +40,7 @@ def main():
             for _ in range(a.rounds):
                 p = run_json([protok, "bench", "--json", "--workload", n, "--threads", str(t),
                               "--frames", str(a.frames)])[0]
-                l = run_json([sys.executable, bench_py, "--threads", str(t), "--only", n,
+                l = run_json([sys.executable, bench_py, "--threads", str(t), "--only", VARIANTS.get(n, n),
                               "--frames", str(a.frames)])[0]
                 ours.append(p["median_ms"]); peers.append(l["median_ms"])
                 ratios.append(p["median_ms"] / l["median_ms"])

@@ -288,6 +288,20 @@ fn ground_plane() -> (Vec<MeshVertex>, Vec<u32>) {
     (v, vec![0, 1, 2, 2, 1, 3])
 }
 
+/// The phong_tex workload's sphere, texture, eye, vertex program and pipeline.
+fn phong_tex_setup() -> (Vec<MeshVertex>, Vec<u32>, Texture, DVec3, PhongVs, Pipeline) {
+    let (v, idx) = sphere(256, 512);
+    let eye = DVec3::new(0.0, 0.0, 2.0);
+    let vs = PhongVs {
+        mvp: to_f32(camera(eye, DVec3::ZERO)),
+        light: Mat4::IDENTITY,
+    };
+    let mut p = gl_pipeline();
+    p.depth_stencil = DepthStencilState::LESS_WRITE;
+    p.raster.cull = CullMode::Back;
+    (v, idx, bench_checker(), eye, vs, p)
+}
+
 fn gl_pipeline() -> Pipeline {
     let mut p = Pipeline::default();
     p.raster.clip_depth = ClipDepth::NegativeOneToOne;
@@ -444,13 +458,7 @@ pub fn run(name: &str, device: &Device, opts: &BenchOptions) -> Result<BenchResu
             } else {
                 protok_shader::Engine::Jit
             };
-            let (v, idx) = sphere(256, 512);
-            let tex = bench_checker();
-            let eye = DVec3::new(0.0, 0.0, 2.0);
-            let vs = PhongVs {
-                mvp: to_f32(camera(eye, DVec3::ZERO)),
-                light: Mat4::IDENTITY,
-            };
+            let (v, idx, tex, eye, vs, p) = phong_tex_setup();
             let serr = |e: protok_shader::Error| format!("{name}: {e}");
             let module = protok_shader::ShaderModule::parse(
                 "phong_tex.wgsl",
@@ -476,9 +484,6 @@ pub fn run(name: &str, device: &Device, opts: &BenchOptions) -> Result<BenchResu
                 .map_err(serr)?;
             let fs =
                 protok_shader::ProgramFs::<crate::programs::PhongVaryings>::new(b).map_err(serr)?;
-            let mut p = gl_pipeline();
-            p.depth_stencil = DepthStencilState::LESS_WRITE;
-            p.raster.cull = CullMode::Back;
             let draw = Draw::new(&v).indexed(Indices::U32(&idx));
             let t = one_draw(
                 device,
@@ -494,13 +499,7 @@ pub fn run(name: &str, device: &Device, opts: &BenchOptions) -> Result<BenchResu
             (t, Vec::new(), (idx.len() / 3) as u64, None)
         }
         "phong_tex" => {
-            let (v, idx) = sphere(256, 512);
-            let tex = bench_checker();
-            let eye = DVec3::new(0.0, 0.0, 2.0);
-            let vs = PhongVs {
-                mvp: to_f32(camera(eye, DVec3::ZERO)),
-                light: Mat4::IDENTITY,
-            };
+            let (v, idx, tex, eye, vs, p) = phong_tex_setup();
             let fs: PhongFs<'_, Texture> = PhongFs {
                 albedo: &tex,
                 sampler: Sampler::TRILINEAR,
@@ -508,9 +507,6 @@ pub fn run(name: &str, device: &Device, opts: &BenchOptions) -> Result<BenchResu
                 light_dir: Vec3::new(1.0, 2.0, 1.0).normalize(),
                 shadow: None,
             };
-            let mut p = gl_pipeline();
-            p.depth_stencil = DepthStencilState::LESS_WRITE;
-            p.raster.cull = CullMode::Back;
             let draw = Draw::new(&v).indexed(Indices::U32(&idx));
             let t = one_draw(
                 device,

@@ -43,6 +43,8 @@ pub struct TraceDraw {
     indices: Vec<u32>,
     texture: Option<(Texture, Sampler)>,
     pipeline: Pipeline,
+    /// A WGSL fragment program replacing the fixed one.
+    program: Option<std::sync::Arc<protok_shader::Program>>,
 }
 
 /// A parsed trace.
@@ -261,18 +263,33 @@ impl Trace {
         color.clear(self.clear_color);
         depth.clear_depth(self.clear_depth);
         for (i, d) in self.draws.iter().enumerate() {
-            let fs = ColorTimesTexture {
-                texture: d.texture.as_ref().map(|(t, s)| (t, *s)),
+            let targets = &mut RenderTargets::new().color(&mut color).depth(&mut depth);
+            let draw = Draw::new(&d.vertices).indexed(Indices::U32(&d.indices));
+            let done = match &d.program {
+                None => {
+                    let fs = ColorTimesTexture {
+                        texture: d.texture.as_ref().map(|(t, s)| (t, *s)),
+                    };
+                    device.draw(targets, &d.pipeline, &PassThrough, &fs, &draw)
+                }
+                Some(p) => {
+                    let mut b = protok_shader::Bindings::new(p);
+                    let mut bound = Ok(());
+                    if let Some((t, s)) = &d.texture {
+                        if !p.textures().is_empty() {
+                            bound = b.bind_texture("tex", protok_shader::TextureRef::Texture(t));
+                        }
+                        if bound.is_ok() && !p.samplers().is_empty() {
+                            bound = b.bind_sampler("tex_sampler", *s);
+                        }
+                    }
+                    let fs = bound
+                        .and_then(|_| protok_shader::ProgramFs::<crate::programs::ColorUv>::new(b))
+                        .map_err(|e| TraceError(format!("draw {i}: 'fragment': {e}")))?;
+                    device.draw(targets, &d.pipeline, &PassThrough, &fs, &draw)
+                }
             };
-            device
-                .draw(
-                    &mut RenderTargets::new().color(&mut color).depth(&mut depth),
-                    &d.pipeline,
-                    &PassThrough,
-                    &fs,
-                    &Draw::new(&d.vertices).indexed(Indices::U32(&d.indices)),
-                )
-                .map_err(|e| TraceError(format!("draw {i}: {e}")))?;
+            done.map_err(|e| TraceError(format!("draw {i}: {e}")))?;
         }
         Ok(color)
     }
@@ -318,6 +335,7 @@ fn parse_draw(d: &Value, dir: &Path, limits: &Limits) -> R<TraceDraw> {
         "blend",
         "cull",
         "front_face",
+        "fragment",
     ];
     if let Some(obj) = d.as_object() {
         for k in obj.keys() {
@@ -514,12 +532,82 @@ fn parse_draw(d: &Value, dir: &Path, limits: &Limits) -> R<TraceDraw> {
         None | Some(Value::Null) => None,
         Some(t) => Some(parse_texture(t, d.get("sampler"), dir, limits)?),
     };
+    let program = match d.get("fragment") {
+        None | Some(Value::Null) => None,
+        Some(f) => Some(parse_fragment(f, dir, texture.is_some())?),
+    };
     Ok(TraceDraw {
         vertices,
         indices,
         texture,
         pipeline,
+        program,
     })
+}
+
+/// `"fragment": {"wgsl": CODE}` or `{"wgsl_file": PATH}`, with `"entry"` (default: the
+/// module's fragment entry point): a WGSL program instead of the fixed one. Varyings by
+/// location: 0 the colour, 1 the uv; the draw's texture binds as `tex` with its sampler
+/// `tex_sampler`.
+fn parse_fragment(
+    f: &Value,
+    dir: &Path,
+    textured: bool,
+) -> R<std::sync::Arc<protok_shader::Program>> {
+    let (origin, code) = match (f.get("wgsl"), f.get("wgsl_file")) {
+        (Some(c), None) => (
+            "'fragment.wgsl'".to_string(),
+            string(c, "'fragment.wgsl'")?.to_string(),
+        ),
+        (None, Some(p)) => {
+            let path = dir.join(string(p, "'fragment.wgsl_file'")?);
+            let text = std::fs::read_to_string(&path).map_err(|e| {
+                TraceError(format!("'fragment.wgsl_file': {}: {e}", path.display()))
+            })?;
+            (path.display().to_string(), text)
+        }
+        _ => return fail("'fragment': expected {\"wgsl\": code} or {\"wgsl_file\": path}"),
+    };
+    let module = protok_shader::ShaderModule::parse(&origin, &code, protok_shader::Language::Wgsl)
+        .map_err(|e| TraceError(format!("'fragment': {e}")))?;
+    let entry = match f.get("entry") {
+        Some(e) => string(e, "'fragment.entry'")?.to_string(),
+        None => module
+            .entry_points()
+            .into_iter()
+            .find(|(_, s)| *s == protok_shader::Stage::Fragment)
+            .map(|(n, _)| n)
+            .ok_or_else(|| {
+                TraceError("'fragment': the module has no fragment entry point".into())
+            })?,
+    };
+    let program = module
+        .program(&entry)
+        .map_err(|e| TraceError(format!("'fragment': {e}")))?;
+    if let Some(u) = program.uniforms().iter().find(|u| u.used) {
+        return fail(format!(
+            "'fragment': uniform `{}`: trace programs have no uniforms",
+            u.name
+        ));
+    }
+    for t in program.textures() {
+        if t.name != "tex" || !textured {
+            return fail(format!(
+                "'fragment': texture `{}`: a trace program samples only `tex`, the draw's texture",
+                t.name
+            ));
+        }
+    }
+    if let Some(s) = program.samplers().iter().find(|s| s.name != "tex_sampler") {
+        return fail(format!(
+            "'fragment': sampler `{}`: the draw's sampler is `tex_sampler`",
+            s.name
+        ));
+    }
+    if program.color_outputs() != 1 || program.writes_depth() {
+        return fail("'fragment': the program writes one colour (@location(0)) and no depth");
+    }
+    Ok(program)
 }
 
 fn parse_texture(

@@ -480,6 +480,59 @@ fn usage_errors_exit_2() {
 }
 
 #[test]
+fn replay_runs_a_wgsl_fragment_program_as_the_fixed_one_and_names_its_errors() {
+    let dir = TempDir::new("replay_wgsl");
+    let draw = |fragment: serde_json::Value| {
+        serde_json::json!({
+            "width": 48, "height": 32,
+            "draws": [{"positions": [[-0.9, -0.9, 0], [0.9, -0.7, 0], [-0.2, 0.9, 0]],
+                       "colors": [[1, 0.5, 0.25, 1], [0.2, 1, 0.5, 1], [0.5, 0.5, 1, 1]],
+                       "uvs": [[0, 0], [3, 0], [0, 2]],
+                       "texture": {"checker": {"size": 16, "cell": 2,
+                           "colors": [[255, 255, 255, 255], [40, 90, 200, 255]]}, "mipmaps": true},
+                       "sampler": {"min": "LINEAR_MIPMAP_LINEAR"},
+                       "fragment": fragment}]
+        })
+    };
+    let render = |name: &str, doc: serde_json::Value| {
+        let t = dir.s(&format!("{name}.json"));
+        std::fs::write(&t, doc.to_string()).unwrap();
+        let out = dir.s(&format!("{name}.png"));
+        ok(&["replay", &t, "--threads", "2", "--out", &out]);
+        image::open(dir.path(&format!("{name}.png")))
+            .unwrap()
+            .to_rgba8()
+    };
+    let fixed = render("fixed", draw(serde_json::Value::Null));
+    let wgsl = render(
+        "wgsl",
+        draw(serde_json::json!({"wgsl": "
+            @group(0) @binding(0) var tex: texture_2d<f32>;
+            @group(0) @binding(1) var tex_sampler: sampler;
+            @fragment fn fs(@location(0) c: vec4<f32>, @location(1) uv: vec2<f32>) -> @location(0) vec4<f32> {
+                return c * textureSample(tex, tex_sampler, uv);
+            }"})),
+    );
+    assert_eq!(
+        fixed.as_raw(),
+        wgsl.as_raw(),
+        "the WGSL program is the fixed one"
+    );
+    assert!(fixed.pixels().filter(|p| p.0[0] > 30).count() > 300);
+    // A broken program: the draw, the key, the line and naga's message.
+    let t = dir.s("broken.json");
+    std::fs::write(
+        &t,
+        draw(serde_json::json!({"wgsl": "@fragment fn fs() -> @location(0) vec4<f32> {\n  return 1.0;\n}"}))
+            .to_string(),
+    )
+    .unwrap();
+    let e = fails(&["replay", &t, "--out", &dir.s("broken.png")]);
+    assert!(e.contains("draw 0") && e.contains("'fragment'"), "{e}");
+    assert!(e.contains(":2:") || e.contains(":1:"), "{e}");
+}
+
+#[test]
 fn replay_renders_a_trace_and_names_the_draw_of_a_malformed_one() {
     let dir = TempDir::new("replay");
     let good = serde_json::json!({

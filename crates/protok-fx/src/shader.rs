@@ -443,12 +443,13 @@ fn run_fragment(p: &Arc<Program>, name: &str, d: &mut PassDraw) -> Result<DrawSt
         let fs = ProgramFs::<StdVaryings, N, D>::new(b).map_err(|e| fail(e.to_string()))?;
         d.draw(&fs)
     }
-    match (p.color_outputs(), p.writes_depth()) {
-        (0, false) => draw::<0, false>(b, d, fail),
-        (1, false) => draw::<1, false>(b, d, fail),
-        (1, true) => draw::<1, true>(b, d, fail),
-        (_, false) => draw::<{ protok::MAX_COLOR_TARGETS }, false>(b, d, fail),
-        (_, true) => draw::<{ protok::MAX_COLOR_TARGETS }, true>(b, d, fail),
+    // Two instantiations of the pipeline (with and without a depth output): the bound
+    // targets decide how many of the colours are written, and each instantiation compiles
+    // the whole rasterizer once more.
+    if p.writes_depth() {
+        draw::<{ protok::MAX_COLOR_TARGETS }, true>(b, d, fail)
+    } else {
+        draw::<{ protok::MAX_COLOR_TARGETS }, false>(b, d, fail)
     }
 }
 

@@ -6,6 +6,7 @@ use common::effect_frame;
 use glam::Vec4;
 use protok_fx::*;
 use protok_scene::builtin;
+use protok_shader::{with_engine, Engine};
 use std::path::Path;
 
 /// The fraction of channels of `a` and `b` within 1/255, and the largest difference.
@@ -23,6 +24,8 @@ fn agreement(a: &[Vec4], b: &[Vec4]) -> (f64, f32) {
     (close as f64 / a.len() as f64, worst)
 }
 
+/// The Rust technique against the WGSL one, through each engine (the effect's programs are
+/// compiled for the engine it is loaded under).
 fn compare(effect: &str, rust: &str, wgsl: &str, scene: &str, sets: &[&str]) {
     let scene = builtin::scene(scene).unwrap();
     let camera = scene.default_camera();
@@ -30,24 +33,28 @@ fn compare(effect: &str, rust: &str, wgsl: &str, scene: &str, sets: &[&str]) {
     let a = effect_frame(effect, rust, sets, &scene, &camera, size)
         .image
         .read_linear();
-    let frame = effect_frame(effect, wgsl, sets, &scene, &camera, size);
-    let b = frame.image.read_linear();
-    let (share, worst) = agreement(&a, &b);
-    assert!(
-        share >= 0.999,
-        "{effect} {sets:?}: {:.4}% of pixels within 1/255 (worst {worst})",
-        share * 100.0
-    );
-    eprintln!(
-        "{effect} {sets:?}: {:.4}% within 1/255, worst {worst:e}",
-        share * 100.0
-    );
-    // The WGSL technique did draw (not a cleared frame that agrees by accident).
-    let lit = b
-        .iter()
-        .filter(|c| c.truncate().max_element() > 0.02)
-        .count();
-    assert!(lit > b.len() / 10, "{effect}: only {lit} lit pixels");
+    for engine in [Engine::Jit, Engine::Interpreter] {
+        let frame = with_engine(engine, || {
+            effect_frame(effect, wgsl, sets, &scene, &camera, size)
+        });
+        let b = frame.image.read_linear();
+        let (share, worst) = agreement(&a, &b);
+        eprintln!(
+            "{effect} {sets:?} {engine:?}: {:.4}% within 1/255, worst {worst:e}",
+            share * 100.0
+        );
+        assert!(
+            share >= 0.999,
+            "{effect} {sets:?} {engine:?}: {:.4}% of pixels within 1/255 (worst {worst})",
+            share * 100.0
+        );
+        // The WGSL technique did draw (not a cleared frame that agrees by accident).
+        let lit = b
+            .iter()
+            .filter(|c| c.truncate().max_element() > 0.02)
+            .count();
+        assert!(lit > b.len() / 10, "{effect}: only {lit} lit pixels");
+    }
 }
 
 #[test]
@@ -159,4 +166,29 @@ fn an_embedded_glsl_program_renders() {
         .map(|c| [c.x.to_bits(), c.y.to_bits(), c.z.to_bits()])
         .collect();
     assert!(distinct.len() > 200, "{}", distinct.len());
+}
+
+#[test]
+fn wgsl_normal_mapping_renders_the_rust_normal_mapping_with_both_tangent_frames() {
+    let device = protok::Device::new(2).unwrap();
+    let a = texturing::render_demo("normal_map", &device, 160, 80).unwrap();
+    let a = a.image.read_linear();
+    for engine in [Engine::Jit, Engine::Interpreter] {
+        let b = with_engine(engine, || {
+            texturing::render_demo("normal_map_wgsl", &device, 160, 80).unwrap()
+        });
+        let b = b.image.read_linear();
+        let (share, worst) = agreement(&a, &b);
+        eprintln!(
+            "normal_map {engine:?}: {:.4}% within 1/255, worst {worst:e}",
+            share * 100.0
+        );
+        assert!(
+            share >= 0.999,
+            "{engine:?}: {:.4}% within 1/255",
+            share * 100.0
+        );
+        let lit = b.iter().filter(|c| c.x > 0.2).count();
+        assert!(lit > b.len() / 5, "{lit}");
+    }
 }

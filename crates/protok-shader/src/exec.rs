@@ -4,6 +4,8 @@
 //! `u32`, or a bool as 0/1). Arithmetic computes all four lanes; only stores (to variables
 //! and outputs) and control flow look at the mask, so inactive lanes compute harmless
 //! values that no active lane reads.
+// Lane loops index several per-lane arrays at once; `for l in 0..4` reads best.
+#![allow(clippy::needless_range_loop)]
 use crate::stage::TextureRef;
 use glam::{Vec2, Vec3, Vec4};
 use protok::{Fragment, Quad, Sampler};
@@ -1253,13 +1255,8 @@ fn math(fun: Fun, kind: Kind, x: u32, y: u32, z: u32) -> u32 {
                 Fun::Fma => p * q + r,
                 // WGSL's and glam's form: a (1 - t) + b t.
                 Fun::Mix => p * (1.0 - r) + q * r,
-                Fun::Step => {
-                    if q >= p {
-                        1.0
-                    } else {
-                        0.0
-                    }
-                }
+                Fun::Step if q >= p => 1.0,
+                Fun::Step => 0.0,
                 Fun::SmoothStep => {
                     let t = ((r - p) / (q - p)).clamp(0.0, 1.0);
                     t * t * (3.0 - 2.0 * t)

@@ -31,6 +31,38 @@ pub enum Language {
     Glsl(Stage),
 }
 
+thread_local! {
+    static ENGINE: std::cell::Cell<Option<Engine>> = const { std::cell::Cell::new(None) };
+}
+
+/// The engine [`ShaderModule::program`] compiles for: the one [`with_engine`] sets on this
+/// thread, else the one `PROTOK_SHADER_ENGINE` names (`jit`, `interpreter`), else the JIT.
+pub fn default_engine() -> Engine {
+    ENGINE.with(|e| e.get()).unwrap_or_else(|| {
+        std::env::var("PROTOK_SHADER_ENGINE")
+            .ok()
+            .and_then(|e| Engine::from_name(&e))
+            .unwrap_or(Engine::Jit)
+    })
+}
+
+/// Runs `f` with [`ShaderModule::program`] compiling for `engine` on this thread (effects
+/// loaded inside run on it).
+///
+/// ```
+/// use protok_shader::{with_engine, Engine, Language, ShaderModule};
+/// let m = ShaderModule::parse("t.wgsl",
+///     "@fragment fn fs() -> @location(0) vec4<f32> { return vec4<f32>(1.0); }", Language::Wgsl).unwrap();
+/// let p = with_engine(Engine::Interpreter, || m.program("fs").unwrap());
+/// assert_eq!(p.engine(), Engine::Interpreter);
+/// ```
+pub fn with_engine<R>(engine: Engine, f: impl FnOnce() -> R) -> R {
+    let before = ENGINE.with(|e| e.replace(Some(engine)));
+    let r = f();
+    ENGINE.with(|e| e.set(before));
+    r
+}
+
 /// A parsed and validated module: its source, naga's IR and naga's analysis of it.
 #[derive(Clone, Debug)]
 pub struct ShaderModule {
@@ -151,11 +183,7 @@ impl ShaderModule {
     /// interpreter where the JIT cannot compile it ([`Program::jit_fallback`] says why), or
     /// the engine `PROTOK_SHADER_ENGINE` names (`jit`, `interpreter`).
     pub fn program(&self, entry: &str) -> Result<Arc<Program>> {
-        let engine = std::env::var("PROTOK_SHADER_ENGINE")
-            .ok()
-            .and_then(|e| Engine::from_name(&e))
-            .unwrap_or(Engine::Jit);
-        self.program_with(entry, engine)
+        self.program_with(entry, default_engine())
     }
 
     /// Lowers entry point `entry` for `engine`.

@@ -245,7 +245,7 @@ impl Gen<'_> {
         self.b.ins().splat(F32X4, c)
     }
     /// A comparison mask as the registers hold booleans: 0 or 1 per lane.
-    fn to_bool(&mut self, m: Value) -> Value {
+    fn bool_lanes(&mut self, m: Value) -> Value {
         self.b.ins().band(m, self.one)
     }
     fn truthy(&mut self, slot: u32) -> Value {
@@ -379,7 +379,7 @@ impl Gen<'_> {
                         (UnOp::Not, _) => {
                             let x = self.li(a + c);
                             let m = self.b.ins().icmp(IntCC::Equal, x, self.zero);
-                            self.to_bool(m)
+                            self.bool_lanes(m)
                         }
                         (UnOp::BitNot, _) => {
                             let x = self.li(a + c);
@@ -746,7 +746,7 @@ impl Gen<'_> {
                 _ => FloatCC::GreaterThanOrEqual,
             };
             let m = ins.fcmp(cc, x, y);
-            return self.to_bool(m);
+            return self.bool_lanes(m);
         }
         let signed = kind == Kind::I;
         let cc = match op {
@@ -764,7 +764,7 @@ impl Gen<'_> {
                 } else {
                     self.b.ins().bor(p, q)
                 };
-                return self.to_bool(r);
+                return self.bool_lanes(r);
             }
             BinOp::Eq => IntCC::Equal,
             BinOp::Ne => IntCC::NotEqual,
@@ -778,7 +778,7 @@ impl Gen<'_> {
             _ => IntCC::UnsignedGreaterThanOrEqual,
         };
         let m = ins.icmp(cc, x, y);
-        self.to_bool(m)
+        self.bool_lanes(m)
     }
 
     fn math(&mut self, f: Fun, p: Value, q: Value, r: Value) -> Value {

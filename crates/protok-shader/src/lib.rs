@@ -45,7 +45,7 @@ mod jit;
 mod lower;
 mod stage;
 
-pub use front::{Language, ShaderModule, Stage};
+pub use front::{default_engine, with_engine, Language, ShaderModule, Stage};
 pub use lower::{
     Builtin, Engine, FieldType, Program, SamplerBinding, TextureBinding, TextureDim, UniformField,
 };

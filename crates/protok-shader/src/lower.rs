@@ -327,6 +327,8 @@ struct Inst<'f> {
     locals: Vec<u32>,
     /// Registers of the return value.
     result: Option<(u32, u32)>,
+    /// Constant expressions evaluated before the body.
+    pre: Vec<bool>,
 }
 
 pub(crate) fn lower(sm: &ShaderModule, index: usize) -> Result<Program> {
@@ -397,6 +399,14 @@ pub(crate) fn lower(sm: &ShaderModule, index: usize) -> Result<Program> {
         return Err(lw.unsupported("a vertex entry point must output @builtin(position)".into()));
     }
     let finfo = sm.info.get_entry_point(index);
+    if let Some((slot, n)) = result {
+        let zero = lw.alloc(n);
+        ops.push(Op::Copy {
+            dst: slot,
+            src: zero,
+            n,
+        });
+    }
     let body = lw.lower_function(f, finfo, args, result)?;
     ops.extend(body);
     for u in lw.uniforms.iter_mut() {
@@ -775,19 +785,31 @@ impl<'m> Lower<'m> {
             args,
             locals: Vec::new(),
             result,
+            pre: vec![false; func.expressions.len()],
         };
         let mut emitted = vec![false; func.expressions.len()];
         mark_emitted(&func.body, &mut emitted);
         let mut ops = Vec::new();
         for (h, e) in func.expressions.iter() {
-            if emitted[h.index()] || matches!(e, Expression::CallResult(_)) {
+            // Locals are set up below; their handles resolve once they are.
+            if matches!(e, Expression::CallResult(_) | Expression::LocalVariable(_)) {
                 continue;
             }
-            // Locals are set up below; their handles resolve once they are.
-            if matches!(e, Expression::LocalVariable(_)) {
+            // Constant expressions (which a front end may also cover by an Emit, and which
+            // initialise locals) are evaluated once here, before the body.
+            let constant = match e {
+                Expression::Literal(_) | Expression::Constant(_) | Expression::ZeroValue(_) => true,
+                Expression::Compose { components, .. } => {
+                    components.iter().all(|c| inst.pre[c.index()])
+                }
+                Expression::Splat { value, .. } => inst.pre[value.index()],
+                _ => false,
+            };
+            if emitted[h.index()] && !constant {
                 continue;
             }
             self.expr(&mut inst, h, &mut ops)?;
+            inst.pre[h.index()] = constant;
         }
         for (_, lv) in func.local_variables.iter() {
             let n = self.size(lv.ty)?;
@@ -849,7 +871,9 @@ impl<'m> Lower<'m> {
         match *st {
             Statement::Emit(ref range) => {
                 for h in range.clone() {
-                    self.expr(inst, h, ops)?;
+                    if !inst.pre[h.index()] {
+                        self.expr(inst, h, ops)?;
+                    }
                 }
             }
             Statement::Block(ref b) => self.block(inst, b, ops)?,
@@ -940,6 +964,14 @@ impl<'m> Lower<'m> {
                         let n = self.size(r.ty)?;
                         let slot = self.alloc(n);
                         inst.vals[h.index()] = Val::Reg { slot, n };
+                        // Returns write it under the mask: every invocation starts it at
+                        // zero, so lanes that do not return read no earlier invocation's.
+                        let zero = self.alloc(n);
+                        ops.push(Op::Copy {
+                            dst: slot,
+                            src: zero,
+                            n,
+                        });
                         Some((slot, n))
                     }
                     _ => None,

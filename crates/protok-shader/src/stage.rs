@@ -1,5 +1,7 @@
 //! protok's stage traits around a program: [`ProgramVs`] and [`ProgramFs`], and the
 //! [`Bindings`] (uniform values, textures, samplers) of one draw.
+// Lane loops index several per-lane arrays at once; `for l in 0..4` reads best.
+#![allow(clippy::needless_range_loop)]
 use crate::exec::{self, Ctx, Lane};
 use crate::lower::{Builtin, FieldType, Io, Program};
 use crate::{Error, Result, Stage};
@@ -265,12 +267,21 @@ impl<'a> Bindings<'a> {
 }
 
 thread_local! {
-    static SCRATCH: RefCell<Vec<Lane>> = const { RefCell::new(Vec::new()) };
+    /// The registers of the stage that ran last on this thread (by its id).
+    static SCRATCH: RefCell<(u64, Vec<Lane>)> = const { RefCell::new((0, Vec::new())) };
+}
+
+/// A fresh id for a stage object (its registers' owner in [`SCRATCH`]).
+fn stage_id() -> u64 {
+    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+    NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
 }
 
 /// Runs `program` on registers initialised from `template`; `setup` writes the inputs,
 /// `finish` reads the outputs. Returns what `finish` returns.
+#[allow(clippy::too_many_arguments)] // one call per stage; a struct would only rename them
 fn invoke<R>(
+    id: u64,
     program: &Program,
     template: &[Lane],
     textures: &[TextureRef],
@@ -281,19 +292,24 @@ fn invoke<R>(
     finish: impl FnOnce(&[Lane], u8) -> R,
 ) -> R {
     SCRATCH.with(|s| {
-        let mut regs = s.borrow_mut();
-        if regs.len() == template.len() {
-            regs.copy_from_slice(template);
-        } else {
+        let mut scratch = s.borrow_mut();
+        let (owner, regs) = &mut *scratch;
+        // The template (constants, uniforms, zeros) is copied when another stage ran here
+        // last. Within one stage's invocations it stays: those registers are never written,
+        // and every other register an invocation reads it writes first (inputs, locals and
+        // return values are initialised at each invocation), so no earlier invocation's
+        // values leak into a frame.
+        if *owner != id || regs.len() != template.len() {
             regs.clear();
             regs.extend_from_slice(template);
+            *owner = id;
         }
-        setup(&mut regs);
+        setup(regs);
         let killed = match &program.jit {
-            Some(code) => code.run(&mut regs, textures, samplers, lower_left, mask),
+            Some(code) => code.run(regs, textures, samplers, lower_left, mask),
             None => {
                 let mut cx = Ctx {
-                    regs: &mut regs,
+                    regs,
                     textures,
                     samplers,
                     lower_left,
@@ -303,7 +319,7 @@ fn invoke<R>(
                 cx.killed
             }
         };
-        finish(&regs, killed)
+        finish(regs, killed)
     })
 }
 
@@ -377,6 +393,7 @@ fn wrong_stage(program: &Program, want: Stage) -> Error {
 /// A vertex program: reads vertices of type `Vtx` (location `k` = the `k`-th field of
 /// `Vtx`'s [`Varyings`] layout) and writes varyings `V` (location `k` = its `k`-th field).
 pub struct ProgramVs<'a, Vtx, V> {
+    id: u64,
     bindings: Bindings<'a>,
     textures: Vec<TextureRef<'a>>,
     inputs: Vec<(u32, u32, usize)>,
@@ -411,6 +428,7 @@ impl<'a, Vtx: Varyings, V: Varyings> ProgramVs<'a, Vtx, V> {
             .map(|m| m.slot)
             .unwrap_or(0);
         Ok(ProgramVs {
+            id: stage_id(),
             textures: bindings.bound_textures()?,
             inputs: location_map::<Vtx>(p, &p.inputs, "vertex")?,
             outputs: location_map::<V>(p, &p.outputs, "varyings struct")?,
@@ -428,6 +446,7 @@ impl<Vtx: Varyings, V: Varyings> VertexShader for ProgramVs<'_, Vtx, V> {
     fn shade(&self, v: &Vtx, ids: VertexIds) -> VertexOutput<V> {
         let b = &self.bindings;
         invoke(
+            self.id,
             &b.program,
             &b.regs,
             &self.textures,
@@ -489,6 +508,7 @@ impl<const N: usize> FragmentOutput for ProgramOutput<N> {
 /// A fragment program on varyings `V` (location `k` = the `k`-th field), writing `N` colour
 /// targets; `DEPTH` when the program writes `frag_depth` (it turns early depth tests off).
 pub struct ProgramFs<'a, V, const N: usize = 1, const DEPTH: bool = false> {
+    id: u64,
     bindings: Bindings<'a>,
     textures: Vec<TextureRef<'a>>,
     /// (register, lane of the varyings) of every input component.
@@ -541,6 +561,7 @@ impl<'a, V: Varyings, const N: usize, const DEPTH: bool> ProgramFs<'a, V, N, DEP
             .flat_map(|(slot, n, off)| (0..n as usize).map(move |c| (slot as usize + c, off + c)))
             .collect();
         Ok(ProgramFs {
+            id: stage_id(),
             textures: bindings.bound_textures()?,
             flat_inputs,
             builtins_in: p
@@ -574,6 +595,7 @@ impl<V: Varyings, const N: usize, const DEPTH: bool> FragmentShader for ProgramF
     fn shade_quad(&self, quad: &Quad<V>, live: u8) -> [Option<Self::Output>; 4] {
         let b = &self.bindings;
         invoke(
+            self.id,
             &b.program,
             &b.regs,
             &self.textures,

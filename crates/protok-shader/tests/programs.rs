@@ -1,7 +1,7 @@
 //! Run-time programs against Rust programs and against formulas: interpolation, derivatives,
 //! implicit-LOD sampling, divergent control flow on every lane, discard, MRT and depth
 //! writes, and errors with their locations.
-use protok::glam::{Vec2, Vec4};
+use protok::glam::{Vec2, Vec3, Vec4};
 use protok::*;
 use protok_shader::{Bindings, Error, Language, ProgramFs, ProgramVs, ShaderModule, TextureRef};
 
@@ -581,4 +581,153 @@ fn endless_loops_end() {
         )
         .unwrap();
     assert_eq!(t.pixel(0, 0).x, 65536.0);
+}
+
+struct CompareFs<'a>(&'a DepthStencilTarget, Sampler);
+impl FragmentShader for CompareFs<'_> {
+    type Varyings = Vec4;
+    type Output = Vec4;
+    fn shade(&self, f: &Fragment<Vec4>) -> Option<Vec4> {
+        let v = f.varyings();
+        Some(Vec4::splat(self.1.sample_compare(
+            self.0,
+            Vec2::new(v.x, v.y),
+            v.z,
+        )))
+    }
+}
+
+#[test]
+fn comparison_samplers_on_depth_targets_match_the_rust_program() {
+    // A depth target with a ramp of depths to compare against.
+    let mut depth = DepthStencilTarget::new(16, 16, DepthFormat::D32Float).unwrap();
+    depth.clear_depth(1.0);
+    let ramp: Vec<Vert> = [[-1.0f32, -1.0, 0.0], [1.0, -1.0, 0.5], [-1.0, 1.0, 1.0]]
+        .iter()
+        .map(|p| Vert {
+            pos: Vec4::new(p[0], p[1], p[2], 1.0),
+            attr: Vec4::ZERO,
+        })
+        .collect();
+    let mut p = Pipeline::default();
+    p.depth_stencil.depth_compare = CompareFunction::Always;
+    p.depth_stencil.depth_write = true;
+    Device::new(1)
+        .unwrap()
+        .draw(
+            &mut RenderTargets::new().depth(&mut depth),
+            &p,
+            &PassVs,
+            &DepthOnly::<Vec4>::default(),
+            &Draw::new(&ramp),
+        )
+        .unwrap();
+    let attrs = [
+        Vec4::new(0.0, 0.0, 0.3, 0.0),
+        Vec4::new(1.0, 0.0, 0.6, 0.0),
+        Vec4::new(0.0, 1.0, 0.9, 0.0),
+    ];
+    let verts = triangle(attrs, [1.0, 1.0, 1.0]);
+    for filter in [Filter::Linear, Filter::Nearest] {
+        let sampler = Sampler {
+            compare: Some(CompareFunction::LessEqual),
+            min_filter: filter,
+            mag_filter: filter,
+            wrap_u: Wrap::ClampToEdge,
+            wrap_v: Wrap::ClampToEdge,
+            ..Sampler::default()
+        };
+        let rust = render_rust(&CompareFs(&depth, sampler), &verts);
+        let src = "
+            @group(0) @binding(0) var shadow: texture_depth_2d;
+            @group(0) @binding(1) var s: sampler_comparison;
+            @fragment fn fs(@location(0) a: vec4<f32>) -> @location(0) vec4<f32> {
+                return vec4<f32>(textureSampleCompare(shadow, s, a.xy, a.z));
+            }";
+        let binds = Binds {
+            textures: vec![("shadow", TextureRef::Depth(&depth))],
+            samplers: vec![("s", sampler)],
+            ..Binds::default()
+        };
+        let wgsl = render_wgsl(src, &verts, 2, &binds);
+        // Some texels pass and some fail.
+        assert!(rust.iter().any(|c| c.x == 1.0) && rust.iter().any(|c| c.x == 0.0));
+        assert_eq!(rust, wgsl, "{filter:?}");
+    }
+}
+
+struct CubeFs<'a>(&'a Texture, Sampler);
+impl FragmentShader for CubeFs<'_> {
+    type Varyings = Vec4;
+    type Output = Vec4;
+    fn shade(&self, f: &Fragment<Vec4>) -> Option<Vec4> {
+        Some(f.texture_cube(&self.1, self.0, |v| v.truncate() - Vec3::splat(0.5)))
+    }
+}
+
+#[test]
+fn cube_maps_match_the_rust_program() {
+    let size = 8u32;
+    let faces: [Vec<u8>; 6] = std::array::from_fn(|f| {
+        (0..size * size)
+            .flat_map(|i| [(f * 40) as u8, (i * 3) as u8, 255 - (f * 30) as u8, 255])
+            .collect()
+    });
+    let mut cube = Texture::new_cube(size, ColorFormat::Rgba8Unorm, faces).unwrap();
+    cube.generate_mipmaps();
+    let attrs = [
+        Vec4::new(0.0, 0.1, 0.9, 0.0),
+        Vec4::new(1.0, 0.2, 0.1, 0.0),
+        Vec4::new(0.3, 1.0, 0.5, 0.0),
+    ];
+    let verts = triangle(attrs, [1.0, 2.0, 0.8]);
+    let rust = render_rust(&CubeFs(&cube, Sampler::TRILINEAR), &verts);
+    let src = "
+        @group(0) @binding(0) var env: texture_cube<f32>;
+        @group(0) @binding(1) var s: sampler;
+        @fragment fn fs(@location(0) a: vec4<f32>) -> @location(0) vec4<f32> {
+            return textureSample(env, s, a.xyz - vec3<f32>(0.5));
+        }";
+    let binds = Binds {
+        textures: vec![("env", TextureRef::Texture(&cube))],
+        samplers: vec![("s", Sampler::TRILINEAR)],
+        ..Binds::default()
+    };
+    let wgsl = render_wgsl(src, &verts, 2, &binds);
+    assert!(covered(&rust) > 500);
+    assert_eq!(rust, wgsl);
+}
+
+#[test]
+fn vertex_and_instance_index_builtins_reach_the_vertex_program() {
+    // Positions from a constant array indexed by vertex_index; the attribute says which
+    // instance drew the pixel; instance 1 is shifted right by half the screen.
+    let src = "
+        struct Out { @builtin(position) pos: vec4<f32>, @location(0) attr: vec4<f32> };
+        @vertex fn vs(@builtin(vertex_index) v: u32, @builtin(instance_index) i: u32) -> Out {
+            var corners = array<vec2<f32>, 3>(vec2<f32>(-1.0, -1.0), vec2<f32>(0.0, -1.0), vec2<f32>(-1.0, 1.0));
+            var o: Out;
+            o.pos = vec4<f32>(corners[v] + vec2<f32>(f32(i), 0.0), 0.5, 1.0);
+            o.attr = vec4<f32>(f32(i) + 1.0, f32(v), 0.0, 1.0);
+            return o;
+        }";
+    let vm = module(src);
+    let vp = vm.program("vs").unwrap();
+    assert_jit(&vp);
+    let vs = ProgramVs::<Vert, Vec4>::new(Bindings::new(&vp)).unwrap();
+    let mut t = target();
+    Device::new(2)
+        .unwrap()
+        .draw(
+            &mut RenderTargets::new().color(&mut t),
+            &Pipeline::default(),
+            &vs,
+            &Gain(1.0),
+            &Draw::new(&[Vert::default(); 3]).instances(2),
+        )
+        .unwrap();
+    // Lower-left corner of each half: instance 0 left, instance 1 right.
+    assert_eq!(t.pixel(2, H - 2).x, 1.0);
+    assert_eq!(t.pixel(W / 2 + 2, H - 2).x, 2.0);
+    assert_eq!(t.pixel(W / 2 - 2, 2).x, -7.0, "outside both triangles");
 }

@@ -460,6 +460,38 @@ pub fn bump_demo(device: &Device, width: u32, height: u32) -> Result<TechniqueFr
 /// the fragment stage's derivatives of position and u,v (right). Pictures: the height map
 /// and the generated normal map (blue: a flat texel is `(0.5, 0.5, 1)`).
 pub fn normal_map_demo(device: &Device, width: u32, height: u32) -> Result<TechniqueFrame> {
+    normal_map_frames(device, width, height, None)
+}
+
+/// [`normal_map_demo`] with its fragment program in WGSL (`effects/shaders/normal_map.wgsl`,
+/// run by protok-shader's default engine): the same picture.
+pub fn normal_map_wgsl_demo(device: &Device, width: u32, height: u32) -> Result<TechniqueFrame> {
+    let module = protok_shader::ShaderModule::parse(
+        "effects/shaders/normal_map.wgsl",
+        include_str!("../../effects/shaders/normal_map.wgsl"),
+        protok_shader::Language::Wgsl,
+    )
+    .map_err(|e| wgsl_error(e.to_string()))?;
+    let program = module
+        .program("fs")
+        .map_err(|e| wgsl_error(e.to_string()))?;
+    normal_map_frames(device, width, height, Some(&program))
+}
+
+fn wgsl_error(why: String) -> crate::Error {
+    crate::Error::Program {
+        pass: "normal map".into(),
+        program: "normal_map.wgsl".into(),
+        why,
+    }
+}
+
+fn normal_map_frames(
+    device: &Device,
+    width: u32,
+    height: u32,
+    wgsl: Option<&std::sync::Arc<protok_shader::Program>>,
+) -> Result<TechniqueFrame> {
     let (albedo, heights, _) = textures::bricks(256);
     let normal_map = textures::normal_map_from_height(&heights, 256, 256, 3.0);
     let mut torus = procedural::torus(1.0, 0.42, 96, 48);
@@ -506,10 +538,15 @@ pub fn normal_map_demo(device: &Device, width: u32, height: u32) -> Result<Techn
             specular: (0.25, 48.0),
         };
         let mut targets = RenderTargets::new().color(&mut color).depth(&mut depth);
-        passes.push((
-            name.to_string(),
-            device.draw(&mut targets, &pipeline, &vs, &fs, &mesh.draw())?,
-        ));
+        let stats = match wgsl {
+            None => device.draw(&mut targets, &pipeline, &vs, &fs, &mesh.draw())?,
+            Some(program) => {
+                let wfs =
+                    normal_map_program(program, &fs).map_err(|e| wgsl_error(e.to_string()))?;
+                device.draw(&mut targets, &pipeline, &vs, &wfs, &mesh.draw())?
+            }
+        };
+        passes.push((name.to_string(), stats));
     }
     Ok(TechniqueFrame {
         image: color,
@@ -531,6 +568,30 @@ pub fn normal_map_demo(device: &Device, width: u32, height: u32) -> Result<Techn
             ),
         ],
     })
+}
+
+/// The WGSL program bound to the values of the Rust program `fs`.
+fn normal_map_program<'a>(
+    program: &std::sync::Arc<protok_shader::Program>,
+    fs: &NormalMapFs<'a>,
+) -> protok_shader::Result<protok_shader::ProgramFs<'a, StdVaryings>> {
+    use protok_shader::TextureRef;
+    let mut b = protok_shader::Bindings::new(program);
+    b.set_floats("eye", &fs.sun.eye.to_array())?;
+    b.set_floats("to_light", &fs.sun.to_light.to_array())?;
+    b.set_floats("light_color", &fs.sun.color.to_array())?;
+    b.set_floats("ambient", &fs.sun.ambient.to_array())?;
+    b.set_floats("tiling", &fs.tiling.to_array())?;
+    b.set_floats("specular", &[fs.specular.0])?;
+    b.set_floats("gloss", &[fs.specular.1])?;
+    b.set_bools("derivative_frame", &[fs.frame == TangentFrame::Derivatives])?;
+    b.bind_texture("normal_texture", TextureRef::Texture(fs.normal_map))?;
+    b.bind_sampler("normal_sampler", fs.sampler)?;
+    if let Albedo::Texture(t, s) = fs.albedo {
+        b.bind_texture("albedo", TextureRef::Texture(t))?;
+        b.bind_sampler("albedo_sampler", s)?;
+    }
+    protok_shader::ProgramFs::new(b)
 }
 
 /// The colour of the height field, from the valleys to the peaks (as the displaced

@@ -90,6 +90,10 @@ pub const DEMOS: &[(&str, &str)] = &[
         "normal mapping in tangent space: a normal map generated from a height map (why it is blue), with MikkTSpace tangents per vertex and with the frame from ddx/ddy",
     ),
     (
+        "normal_map_wgsl",
+        "the normal_map picture with its fragment program in WGSL (effects/shaders/normal_map.wgsl), run by protok-shader",
+    ),
+    (
         "displacement",
         "at a grazing angle: normal mapping (left, the silhouette stays flat) beside vertex-stage displacement by the same height texture (right)",
     ),
@@ -176,6 +180,7 @@ pub fn render_demo(name: &str, device: &Device, width: u32, height: u32) -> Resu
         "water" => environment::water_demo(device, width, height),
         "bump" => bump::bump_demo(device, width, height),
         "normal_map" => bump::normal_map_demo(device, width, height),
+        "normal_map_wgsl" => bump::normal_map_wgsl_demo(device, width, height),
         "displacement" => bump::displacement_demo(device, width, height),
         _ => Err(Error::Program {
             pass: "-".into(),

@@ -830,7 +830,7 @@ fn effect_errors_are_one_line() {
     ]);
     assert_eq!(
         e,
-        "protok: effect `gooch` has no technique `fancy`; its techniques are: silhouette, plain"
+        "protok: effect `gooch` has no technique `fancy`; its techniques are: silhouette, plain, silhouette_wgsl"
     );
     let e = fails(&[
         "render", "--effect", "gooch", "--set", "warmth=1", "--out", &out,

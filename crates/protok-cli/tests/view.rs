@@ -119,6 +119,13 @@ fn the_viewer_runs_a_script_and_reloads_the_effect_in_a_window() {
     let fx = dir.join("mine.fx.toml");
     let source = include_str!("../../protok-fx/effects/gooch.fx.toml");
     std::fs::write(&fx, source).unwrap();
+    // The effect's WGSL technique reads its shader beside it.
+    std::fs::create_dir_all(dir.join("shaders")).unwrap();
+    std::fs::write(
+        dir.join("shaders/gooch.wgsl"),
+        include_str!("../../protok-fx/effects/shaders/gooch.wgsl"),
+    )
+    .unwrap();
     let script = dir.join("script.txt");
     let shot = |n: &str| dir.join(format!("{n}.png"));
     std::fs::write(

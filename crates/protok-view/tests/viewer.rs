@@ -182,6 +182,13 @@ fn saving_the_effect_file_reloads_it_and_a_broken_edit_keeps_the_last_good_one()
     let file = dir.join("mine.fx.toml");
     let source = include_str!("../../protok-fx/effects/gooch.fx.toml");
     std::fs::write(&file, source).unwrap();
+    // The effect's WGSL technique reads its shader beside it.
+    std::fs::create_dir_all(dir.join("shaders")).unwrap();
+    std::fs::write(
+        dir.join("shaders/gooch.wgsl"),
+        include_str!("../../protok-fx/effects/shaders/gooch.wgsl"),
+    )
+    .unwrap();
     let mut v = viewer("sphere", file.to_str().unwrap());
     v.apply(&Command::Set("alpha".into(), "0.6".into()))
         .unwrap();

@@ -167,58 +167,46 @@ impl<'a> Bindings<'a> {
         Ok((f.slot, f.ty))
     }
 
-    fn set_bits(&mut self, slot: u32, bits: impl Iterator<Item = u32>) {
-        for (i, b) in bits.enumerate() {
-            self.regs[slot as usize + i] = [b; 4];
+    /// Writes `v` into field `name`, each value converted to the field's bits by `bits`.
+    fn set_values<T: Copy>(
+        &mut self,
+        name: &str,
+        v: &[T],
+        bits: impl Fn(T, FieldType) -> u32,
+    ) -> Result<()> {
+        let (slot, ty) = self.field(name, v.len())?;
+        for (i, x) in v.iter().enumerate() {
+            self.regs[slot as usize + i] = [bits(*x, ty); 4];
         }
+        Ok(())
     }
 
     /// Sets a float (vector, matrix column-major) uniform; an integer or bool field takes
     /// the values converted.
     pub fn set_floats(&mut self, name: &str, v: &[f32]) -> Result<()> {
-        let (slot, ty) = self.field(name, v.len())?;
-        let bits: Vec<u32> = v
-            .iter()
-            .map(|x| match ty {
-                FieldType::Int(_) => *x as i32 as u32,
-                FieldType::Uint(_) => *x as u32,
-                FieldType::Bool(_) => (*x != 0.0) as u32,
-                _ => x.to_bits(),
-            })
-            .collect();
-        self.set_bits(slot, bits.into_iter());
-        Ok(())
+        self.set_values(name, v, |x, ty| match ty {
+            FieldType::Int(_) => x as i32 as u32,
+            FieldType::Uint(_) => x as u32,
+            FieldType::Bool(_) => (x != 0.0) as u32,
+            _ => x.to_bits(),
+        })
     }
 
     /// Sets an integer uniform (a float field takes the values converted).
     pub fn set_ints(&mut self, name: &str, v: &[i32]) -> Result<()> {
-        let (slot, ty) = self.field(name, v.len())?;
-        let bits: Vec<u32> = v
-            .iter()
-            .map(|x| match ty {
-                FieldType::Float(_) | FieldType::Matrix { .. } => (*x as f32).to_bits(),
-                FieldType::Bool(_) => (*x != 0) as u32,
-                _ => *x as u32,
-            })
-            .collect();
-        self.set_bits(slot, bits.into_iter());
-        Ok(())
+        self.set_values(name, v, |x, ty| match ty {
+            FieldType::Float(_) | FieldType::Matrix { .. } => (x as f32).to_bits(),
+            FieldType::Bool(_) => (x != 0) as u32,
+            _ => x as u32,
+        })
     }
 
     /// Sets a bool uniform (numeric fields take 0 or 1).
     pub fn set_bools(&mut self, name: &str, v: &[bool]) -> Result<()> {
-        let (slot, ty) = self.field(name, v.len())?;
-        let bits: Vec<u32> = v
-            .iter()
-            .map(|x| match ty {
-                FieldType::Float(_) | FieldType::Matrix { .. } => {
-                    if *x { 1.0f32 } else { 0.0 }.to_bits()
-                }
-                _ => *x as u32,
-            })
-            .collect();
-        self.set_bits(slot, bits.into_iter());
-        Ok(())
+        self.set_values(name, v, |x, ty| match ty {
+            FieldType::Float(_) | FieldType::Matrix { .. } => (x as u32 as f32).to_bits(),
+            _ => x as u32,
+        })
     }
 
     /// Binds a texture by the variable's name.

@@ -1363,13 +1363,13 @@ fn sample(s: &SampleOp, cx: &mut Ctx) {
             D::D2 | D::D2Array => match grads {
                 None => {
                     let q = quad_of(std::array::from_fn(|l| v2(l, c)), cx.lower_left);
-                    for (l, o) in out.iter_mut().enumerate() {
-                        let fr = Fragment::new(&q, l);
-                        *o = if s.dim == D::D2 {
-                            tex.texture(&fr, &sampler)
-                        } else {
-                            tex.texture_array(&fr, &sampler, layer(l))
-                        };
+                    if s.dim == D::D2 {
+                        out = tex.texture_quad(&q, &sampler);
+                    } else {
+                        for (l, o) in out.iter_mut().enumerate() {
+                            let fr = Fragment::new(&q, l);
+                            *o = tex.texture_array(&fr, &sampler, layer(l));
+                        }
                     }
                 }
                 Some((gx, gy)) => {

@@ -1,11 +1,13 @@
 //! The JIT engine: the same register program compiled by Cranelift to native code, four
 //! lanes per SIMD vector.
 //!
-//! Registers stay in memory (the register file the interpreter uses, 16 bytes each); every
-//! operation loads its operands as `f32x4`/`i32x4`, computes, and stores. Control flow is
-//! compiled to branches over lane masks (an `i32x4` of all-ones lanes): `if` runs a side only
-//! when one of its lanes is active, loops run while a lane is, `break`/`continue`/`return`
-//! move lanes between masks as in the interpreter. Arithmetic, comparisons, selects, dot and
+//! Each register is a Cranelift variable (an `i32x4`, bit-cast to `f32x4` where an operation
+//! computes in floats), so values stay in machine registers between operations; stores also
+//! write through to the register file (16 bytes per register) that the caller and the
+//! helper read, and after a helper call the registers it may have written are loaded again.
+//! Control flow is compiled to branches over lane masks (an `i32x4` of all-ones lanes): `if`
+//! runs a side only when one of its lanes is active, loops run while a lane is,
+//! `break`/`continue`/`return` move lanes between masks as in the interpreter. Arithmetic, comparisons, selects, dot and
 //! cross products, matrix products, normalisation and conversions are native; the rest
 //! (texture sampling, transcendental functions, integer division, dynamic indexing,
 //! derivatives) call the interpreter's implementation of that one operation, so every program
@@ -167,8 +169,20 @@ pub(crate) fn compile(ops: &[Op], registers: usize) -> Result<JitCode, String> {
         b.def_var(killed, zero);
         let ret = b.declare_var(I32X4);
         b.def_var(ret, zero);
+        let flags = MemFlagsData::new().with_notrap();
+        // Every register as a variable, defined by its load here: the loads of registers
+        // the program never reads are dead code and removed.
+        let vars: Vec<Variable> = (0..registers)
+            .map(|s| {
+                let v = b.declare_var(I32X4);
+                let x = b.ins().load(I32X4, flags, params[0], (s as i32) * 16);
+                b.def_var(v, x);
+                v
+            })
+            .collect();
         let mut g = Gen {
             b,
+            vars,
             regs: params[0],
             env: params[1],
             step: step_ref,
@@ -176,7 +190,7 @@ pub(crate) fn compile(ops: &[Op], registers: usize) -> Result<JitCode, String> {
             killed,
             zero,
             one,
-            flags: MemFlagsData::new().with_notrap(),
+            flags,
         };
         let flow = Flow {
             brk: None,
@@ -212,6 +226,10 @@ struct Flow {
 
 struct Gen<'f> {
     b: FunctionBuilder<'f>,
+    /// The registers' current values. Stores also write the register file (the helper and
+    /// the caller read it); after a helper call the registers it may have written are
+    /// loaded again.
+    vars: Vec<Variable>,
     regs: Value,
     env: Value,
     step: FuncRef,
@@ -224,10 +242,12 @@ struct Gen<'f> {
 
 impl Gen<'_> {
     fn ld(&mut self, slot: u32, float: bool) -> Value {
-        let ty = if float { F32X4 } else { I32X4 };
-        self.b
-            .ins()
-            .load(ty, self.flags, self.regs, (slot as i32) * 16)
+        let v = self.b.use_var(self.vars[slot as usize]);
+        if float {
+            self.b.ins().bitcast(F32X4, MemFlagsData::new(), v)
+        } else {
+            v
+        }
     }
     fn lf(&mut self, slot: u32) -> Value {
         self.ld(slot, true)
@@ -239,6 +259,25 @@ impl Gen<'_> {
         self.b
             .ins()
             .store(self.flags, v, self.regs, (slot as i32) * 16);
+        let v = if self.b.func.dfg.value_type(v) == F32X4 {
+            self.b.ins().bitcast(I32X4, MemFlagsData::new(), v)
+        } else {
+            v
+        };
+        self.b.def_var(self.vars[slot as usize], v);
+    }
+    /// Reads registers `from..from + n` (clamped to the file) from memory again.
+    fn reload(&mut self, from: u32, n: u32) {
+        let end = (from as usize)
+            .saturating_add(n as usize)
+            .min(self.vars.len());
+        for s in from as usize..end {
+            let x = self
+                .b
+                .ins()
+                .load(I32X4, self.flags, self.regs, (s as i32) * 16);
+            self.b.def_var(self.vars[s], x);
+        }
     }
     fn fsplat(&mut self, x: f32) -> Value {
         let c = self.b.ins().f32const(x);
@@ -272,6 +311,11 @@ impl Gen<'_> {
         self.b
             .ins()
             .call(self.step, &[self.regs, self.env, p, bits]);
+        // Reloading more than the operation wrote is harmless (the file is up to date).
+        match helper_writes(op) {
+            Some((dst, n)) => self.reload(dst, n),
+            None => self.reload(0, u32::MAX),
+        }
     }
     /// Runs `f` in a new block entered only when `m` has an active lane; the mask is `m`
     /// inside and whatever `f` leaves after.
@@ -846,6 +890,48 @@ impl Gen<'_> {
             }
         }
     }
+}
+
+/// The registers an operation run by the helper may write: `(first, at most how many)`;
+/// `None`: any.
+fn helper_writes(op: &Op) -> Option<(u32, u32)> {
+    // Every vector or matrix operation writes at most 16 components from its `dst`.
+    const MOST: u32 = 16;
+    Some(match *op {
+        Op::Copy { dst, n, .. }
+        | Op::Splat { dst, n, .. }
+        | Op::Bin { dst, n, .. }
+        | Op::Un { dst, n, .. }
+        | Op::Select { dst, n, .. }
+        | Op::Math { dst, n, .. }
+        | Op::Cast { dst, n, .. }
+        | Op::Deriv { dst, n, .. }
+        | Op::Rel { dst, n, .. }
+        | Op::LoadDyn { dst, n, .. }
+        | Op::Store { dst, n, .. } => (dst, n.max(MOST)),
+        Op::Gather { dst, elem, .. } => (dst, elem.max(MOST)),
+        Op::Dot { dst, .. }
+        | Op::Cross { dst, .. }
+        | Op::Length { dst, .. }
+        | Op::Distance { dst, .. }
+        | Op::Normalize { dst, .. }
+        | Op::Reflect { dst, .. }
+        | Op::Refract { dst, .. }
+        | Op::FaceForward { dst, .. }
+        | Op::MatVec { dst, .. }
+        | Op::VecMat { dst, .. }
+        | Op::MatMat { dst, .. }
+        | Op::Transpose { dst, .. }
+        | Op::Determinant { dst, .. }
+        | Op::Inverse { dst, .. }
+        | Op::Outer { dst, .. }
+        | Op::Offset { dst, .. }
+        | Op::Dimensions { dst, .. }
+        | Op::NumLevels { dst, .. } => (dst, MOST),
+        Op::Sample(ref s) => (s.dst, MOST),
+        Op::Fetch(ref f) => (f.dst, MOST),
+        _ => return None,
+    })
 }
 
 // F32 is named for the helper's float constants' type.

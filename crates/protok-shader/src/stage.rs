@@ -46,8 +46,9 @@ impl TextureRef<'_> {
             (w, h, t.layers(level))
         })
     }
-    pub(crate) fn texture(&self, f: &Fragment<Vec2>, s: &Sampler) -> Vec4 {
-        with_tex!(*self, t => f.texture(s, t, |v| *v))
+    /// Implicit-LOD samples for the four lanes of a quad of coordinates.
+    pub(crate) fn texture_quad(&self, q: &Quad<Vec2>, s: &Sampler) -> [Vec4; 4] {
+        with_tex!(*self, t => Fragment::new(q, 0).texture_quad(s, t, |v| *v))
     }
     pub(crate) fn texture_array(&self, f: &Fragment<Vec2>, s: &Sampler, layer: f32) -> Vec4 {
         with_tex!(*self, t => f.texture_array(s, t, |v| *v, layer))
@@ -568,6 +569,23 @@ impl<'a, V: Varyings, const N: usize, const DEPTH: bool> ProgramFs<'a, V, N, DEP
     }
 }
 
+/// Writes a quad's varyings into the input registers, one register (four lanes) per
+/// component: `inputs` holds (register, lane of the varyings); `M >= V::LANES`.
+#[inline(always)]
+fn gather_inputs<V: Varyings, const M: usize>(
+    quad: &Quad<V>,
+    inputs: &[(usize, usize)],
+    regs: &mut [Lane],
+) {
+    let mut lanes = [[0f32; M]; 4];
+    for l in 0..4 {
+        quad.varyings[l].write_lanes(&mut lanes[l][..V::LANES]);
+    }
+    for &(slot, off) in inputs {
+        regs[slot] = std::array::from_fn(|l| lanes[l][off].to_bits());
+    }
+}
+
 impl<V: Varyings, const N: usize, const DEPTH: bool> FragmentShader for ProgramFs<'_, V, N, DEPTH> {
     type Varyings = V;
     type Output = ProgramOutput<N>;
@@ -591,12 +609,11 @@ impl<V: Varyings, const N: usize, const DEPTH: bool> FragmentShader for ProgramF
             quad.lower_left,
             0b1111,
             |regs| {
-                let mut lanes = [0f32; MAX_LANES];
-                for l in 0..4 {
-                    quad.varyings[l].write_lanes(&mut lanes[..V::LANES]);
-                    for &(slot, off) in &self.flat_inputs {
-                        regs[slot][l] = lanes[off].to_bits();
-                    }
+                // Small varyings structs need not clear the largest buffer.
+                if V::LANES <= 16 {
+                    gather_inputs::<V, 16>(quad, &self.flat_inputs, regs);
+                } else {
+                    gather_inputs::<V, MAX_LANES>(quad, &self.flat_inputs, regs);
                 }
                 for &(slot, bi) in &self.builtins_in {
                     for l in 0..4 {
@@ -616,18 +633,21 @@ impl<V: Varyings, const N: usize, const DEPTH: bool> FragmentShader for ProgramF
                 }
             },
             |regs, killed| {
-                std::array::from_fn(|l| {
-                    if live & !killed & (1 << l) == 0 {
-                        return None;
-                    }
-                    let mut colors = [Vec4::new(0.0, 0.0, 0.0, 1.0); N];
-                    for &(slot, n, t) in &self.colors {
-                        for c in 0..n as usize {
-                            colors[t][c] = f32::from_bits(regs[slot as usize + c][l]);
+                let mut colors = [[Vec4::new(0.0, 0.0, 0.0, 1.0); N]; 4];
+                for &(slot, n, t) in &self.colors {
+                    for c in 0..n as usize {
+                        let r = regs[slot as usize + c];
+                        for l in 0..4 {
+                            colors[l][t][c] = f32::from_bits(r[l]);
                         }
                     }
-                    let depth = self.depth.map(|s| f32::from_bits(regs[s as usize][l]));
-                    Some(ProgramOutput { colors, depth })
+                }
+                let depth = self.depth.map(|s| regs[s as usize]);
+                std::array::from_fn(|l| {
+                    (live & !killed & (1 << l) != 0).then(|| ProgramOutput {
+                        colors: colors[l],
+                        depth: depth.map(|d| f32::from_bits(d[l])),
+                    })
                 })
             },
         )

@@ -371,6 +371,44 @@ impl<'q, V: Varyings> Fragment<'q, V> {
         }
     }
 
+    /// [`texture`](Self::texture) for all four lanes of this fragment's quad at once: the
+    /// same colours, with the quad's (coarse) derivatives and λ computed once instead of once
+    /// per lane. For programs that shade a whole quad (`FragmentShader::shade_quad`).
+    ///
+    /// ```
+    /// # use protok::*; use protok::glam::{Vec2, Vec4};
+    /// # #[derive(Clone, Copy, Default, Varyings)] struct V { uv: Vec2 }
+    /// # fn demo(f: &Fragment<V>, tex: &Texture) {
+    /// let s = Sampler::TRILINEAR;
+    /// let all = f.texture_quad(&s, tex, |v| v.uv);
+    /// assert_eq!(all[f.lane_index()], f.texture(&s, tex, |v| v.uv));
+    /// # }
+    /// ```
+    #[inline(always)]
+    pub fn texture_quad(
+        &self,
+        sampler: &Sampler,
+        tex: &impl TexelSource,
+        uv: impl Fn(&V) -> Vec2 + Copy,
+    ) -> [Vec4; 4] {
+        let at: [Vec2; 4] = std::array::from_fn(|l| uv(&self.quad.varyings[l]));
+        let lambda = match sampler.lod_rule {
+            LodRule::Derivatives => {
+                let (dx, dy) = self.derivatives_coarse_of(|f| uv(f.varyings()));
+                if sampler.max_anisotropy > 1.0 {
+                    return at.map(|p| sampler.sample_grad(tex, p, dx, dy));
+                }
+                sampler.lod(tex.level_size(0), dx, dy)
+            }
+            LodRule::Footprint => {
+                let p = at;
+                let sides = [p[1] - p[0], p[3] - p[2], p[2] - p[0], p[3] - p[1]];
+                sampler.lod_footprint(tex.level_size(0), sides)
+            }
+        };
+        at.map(|p| sampler.sample_level(tex, p, lambda))
+    }
+
     /// Projective sampling (`textureProj(tex, stq)`): samples at `(s, t) / q`, with the
     /// derivatives of the projected coordinates.
     #[inline(always)]

@@ -29,7 +29,9 @@ use crate::param::{ParamDecl, ParamType, ParamValue, Params};
 use crate::registry::{Input, PassDraw, ProgramInfo, Registry, VertexContext, VertexStage};
 use crate::{Error, Result};
 use glam::Vec4;
-use protok::{ColorFormat, DrawStats, Sampler, Texture, VertexIds, VertexOutput, VertexShader};
+use protok::{
+    ColorFormat, DrawStats, Sampler, Texture, Varyings, VertexIds, VertexOutput, VertexShader,
+};
 use protok_scene::render::{StdVaryings, StdVertex};
 use protok_scene::scene::Material;
 use protok_shader::{
@@ -146,7 +148,7 @@ fn fits(p: ParamType, f: FieldType) -> bool {
 /// Checks a program's bindings against the effect's parameters and the built-ins; returns
 /// what the registry records of it. `Err` carries the message.
 pub(crate) fn check_program(
-    p: &Program,
+    p: &Arc<Program>,
     params: &[ParamDecl],
     describe: String,
 ) -> std::result::Result<ProgramInfo, String> {
@@ -245,7 +247,7 @@ pub(crate) fn check_program(
         ));
     }
     // The locations against the standard vertex and varyings.
-    let b = Bindings::new(&Arc::new(p.clone()));
+    let b = Bindings::new(p);
     let located = match p.stage() {
         Stage::Vertex => ProgramVs::<StdVertex, StdVaryings>::new(b).map(drop),
         Stage::Fragment => Ok(()),
@@ -253,9 +255,8 @@ pub(crate) fn check_program(
     located.map_err(|e| e.to_string())?;
     if p.stage() == Stage::Fragment {
         for (l, n) in p.input_locations() {
-            let fields = [3usize, 3, 4, 2, 2, 4];
-            match fields.get(l as usize) {
-                Some(&m) if n <= m => {}
+            match StdVaryings::LAYOUT.get(l as usize) {
+                Some(&(_, m)) if n <= m => {}
                 _ => {
                     return Err(format!(
                         "@location({l}) with {n} components does not fit the standard varyings (0 world vec3, 1 normal vec3, 2 tangent vec4, 3 uv0 vec2, 4 uv1 vec2, 5 color vec4)"

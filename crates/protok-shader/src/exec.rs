@@ -731,49 +731,23 @@ fn step(op: &Op, cx: &mut Ctx, mask: &mut u8, fl: &mut Flow) {
             regs[dst as usize..dst as usize + total].copy_from_slice(&out[..total]);
         }
         Op::Determinant { dst, a, n } => {
-            let mut out = [0u32; 4];
-            for (l, o) in out.iter_mut().enumerate() {
-                let e = |c: u32, r: u32| f(regs[(a + c * n + r) as usize][l]);
-                let d = match n {
-                    2 => glam::Mat2::from_cols_array(&[e(0, 0), e(0, 1), e(1, 0), e(1, 1)])
-                        .determinant(),
-                    3 => glam::Mat3::from_cols_array(&std::array::from_fn(|i| {
-                        e(i as u32 / 3, i as u32 % 3)
-                    }))
-                    .determinant(),
-                    _ => glam::Mat4::from_cols_array(&std::array::from_fn(|i| {
-                        e(i as u32 / 4, i as u32 % 4)
-                    }))
-                    .determinant(),
-                };
-                *o = b(d);
-            }
-            regs[dst as usize] = out;
+            regs[dst as usize] = std::array::from_fn(|l| match square(regs, a, n, l) {
+                Square::M2(m) => b(m.determinant()),
+                Square::M3(m) => b(m.determinant()),
+                Square::M4(m) => b(m.determinant()),
+            });
         }
         Op::Inverse { dst, a, n } => {
             let mut out = [[0u32; 4]; 16];
             for l in 0..4 {
-                let e = |c: u32, r: u32| f(regs[(a + c * n + r) as usize][l]);
-                let inv: Vec<f32> = match n {
-                    2 => glam::Mat2::from_cols_array(&[e(0, 0), e(0, 1), e(1, 0), e(1, 1)])
-                        .inverse()
-                        .to_cols_array()
-                        .to_vec(),
-                    3 => glam::Mat3::from_cols_array(&std::array::from_fn(|i| {
-                        e(i as u32 / 3, i as u32 % 3)
-                    }))
-                    .inverse()
-                    .to_cols_array()
-                    .to_vec(),
-                    _ => glam::Mat4::from_cols_array(&std::array::from_fn(|i| {
-                        e(i as u32 / 4, i as u32 % 4)
-                    }))
-                    .inverse()
-                    .to_cols_array()
-                    .to_vec(),
-                };
-                for (i, v) in inv.iter().enumerate() {
-                    out[i][l] = b(*v);
+                let mut inv = [0f32; 16];
+                match square(regs, a, n, l) {
+                    Square::M2(m) => inv[..4].copy_from_slice(&m.inverse().to_cols_array()),
+                    Square::M3(m) => inv[..9].copy_from_slice(&m.inverse().to_cols_array()),
+                    Square::M4(m) => inv = m.inverse().to_cols_array(),
+                }
+                for (o, v) in out.iter_mut().zip(inv) {
+                    o[l] = b(v);
                 }
             }
             let total = (n * n) as usize;
@@ -1309,6 +1283,23 @@ fn quad_of<V: Copy>(varyings: [V; 4], lower_left: bool) -> Quad<V> {
         lower_left,
         front_facing: true,
         primitive_id: 0,
+    }
+}
+
+/// A square matrix of one lane (Determinant, Inverse).
+enum Square {
+    M2(glam::Mat2),
+    M3(glam::Mat3),
+    M4(glam::Mat4),
+}
+
+/// Lane `l`'s `n` x `n` matrix (2, 3, else 4), column-major from register `a`.
+fn square(regs: &[Lane], a: u32, n: u32, l: usize) -> Square {
+    let e = |i: usize| f(regs[a as usize + i][l]);
+    match n {
+        2 => Square::M2(glam::Mat2::from_cols_array(&std::array::from_fn(e))),
+        3 => Square::M3(glam::Mat3::from_cols_array(&std::array::from_fn(e))),
+        _ => Square::M4(glam::Mat4::from_cols_array(&std::array::from_fn(e))),
     }
 }
 

@@ -266,6 +266,13 @@ impl Gen<'_> {
         };
         self.b.def_var(self.vars[slot as usize], v);
     }
+    /// Stores `vals` to `dst, dst + 1, ...`, after every operand was read (`dst` may overlap
+    /// an operand).
+    fn st_all(&mut self, dst: u32, vals: Vec<Value>) {
+        for (c, v) in vals.into_iter().enumerate() {
+            self.st(dst + c as u32, v);
+        }
+    }
     /// Reads registers `from..from + n` (clamped to the file) from memory again.
     fn reload(&mut self, from: u32, n: u32) {
         let end = (from as usize)
@@ -355,9 +362,7 @@ impl Gen<'_> {
         match *op {
             Op::Copy { dst, src, n } => {
                 let vals: Vec<Value> = (0..n).map(|c| self.li(src + c)).collect();
-                for (c, v) in vals.into_iter().enumerate() {
-                    self.st(dst + c as u32, v);
-                }
+                self.st_all(dst, vals);
             }
             Op::Splat { dst, src, n } => {
                 let v = self.li(src);
@@ -399,9 +404,7 @@ impl Gen<'_> {
                     let r = self.binary(bop, kind, x, y);
                     results.push(r);
                 }
-                for (c, r) in results.into_iter().enumerate() {
-                    self.st(dst + c as u32, r);
-                }
+                self.st_all(dst, results);
             }
             Op::Un {
                 op: uop,
@@ -448,9 +451,7 @@ impl Gen<'_> {
                     let y = self.li(b + c);
                     out.push(self.b.ins().bitselect(m, x, y));
                 }
-                for (c, v) in out.into_iter().enumerate() {
-                    self.st(dst + c as u32, v);
-                }
+                self.st_all(dst, out);
             }
             Op::Math {
                 f,
@@ -485,9 +486,7 @@ impl Gen<'_> {
                     let r = self.lf(args[2] + c);
                     out.push(self.math(f, p, q, r));
                 }
-                for (c, v) in out.into_iter().enumerate() {
-                    self.st(dst + c as u32, v);
-                }
+                self.st_all(dst, out);
             }
             Op::Dot {
                 kind: Kind::F,
@@ -508,9 +507,7 @@ impl Gen<'_> {
                     let q = self.b.ins().fmul(v[i], u[j]);
                     out.push(self.b.ins().fsub(p, q));
                 }
-                for (c, v) in out.into_iter().enumerate() {
-                    self.st(dst + c as u32, v);
-                }
+                self.st_all(dst, out);
             }
             Op::Length { dst, a, n } => {
                 let s = self.dot(a, a, n);
@@ -527,9 +524,7 @@ impl Gen<'_> {
                     let v = self.lf(a + c);
                     out.push(self.b.ins().fmul(v, r));
                 }
-                for (c, v) in out.into_iter().enumerate() {
-                    self.st(dst + c as u32, v);
-                }
+                self.st_all(dst, out);
             }
             Op::MatVec {
                 dst,
@@ -551,9 +546,7 @@ impl Gen<'_> {
                     }
                     out.push(s);
                 }
-                for (r, v) in out.into_iter().enumerate() {
-                    self.st(dst + r as u32, v);
-                }
+                self.st_all(dst, out);
             }
             Op::Cast {
                 dst,
@@ -580,9 +573,7 @@ impl Gen<'_> {
                         _ => self.li(src + c),
                     });
                 }
-                for (c, v) in out.into_iter().enumerate() {
-                    self.st(dst + c as u32, v);
-                }
+                self.st_all(dst, out);
             }
             Op::Store { dst, src, n } => self.masked_store(dst, src, n),
             Op::If {

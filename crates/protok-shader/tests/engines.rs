@@ -3,20 +3,8 @@ use protok::glam::Vec4;
 use protok::*;
 use protok_shader::{Bindings, Engine, Language, ProgramFs, ShaderModule};
 
-#[derive(Clone, Copy, Debug, Default, Varyings)]
-struct Vert {
-    pos: Vec4,
-    attr: Vec4,
-}
-
-struct PassVs;
-impl VertexShader for PassVs {
-    type Vertex = Vert;
-    type Varyings = Vec4;
-    fn shade(&self, v: &Vert, _: VertexIds) -> VertexOutput<Vec4> {
-        VertexOutput::new(v.pos, v.attr)
-    }
-}
+mod common;
+use common::{PassVs, Vert};
 
 const W: u32 = 40;
 const H: u32 = 30;

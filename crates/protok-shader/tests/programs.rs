@@ -8,21 +8,8 @@ use protok_shader::{Bindings, Error, Language, ProgramFs, ProgramVs, ShaderModul
 const W: u32 = 64;
 const H: u32 = 48;
 
-/// A vertex: clip position (location 0) and one attribute (location 1).
-#[derive(Clone, Copy, Debug, Default, Varyings)]
-struct Vert {
-    pos: Vec4,
-    attr: Vec4,
-}
-
-struct PassVs;
-impl VertexShader for PassVs {
-    type Vertex = Vert;
-    type Varyings = Vec4;
-    fn shade(&self, v: &Vert, _: VertexIds) -> VertexOutput<Vec4> {
-        VertexOutput::new(v.pos, v.attr)
-    }
-}
+mod common;
+use common::{PassVs, Vert};
 
 const PASS_VS: &str = "
 struct Out { @builtin(position) pos: vec4<f32>, @location(0) attr: vec4<f32> };
@@ -730,4 +717,69 @@ fn vertex_and_instance_index_builtins_reach_the_vertex_program() {
     assert_eq!(t.pixel(2, H - 2).x, 1.0);
     assert_eq!(t.pixel(W / 2 + 2, H - 2).x, 2.0);
     assert_eq!(t.pixel(W / 2 - 2, 2).x, -7.0, "outside both triangles");
+}
+
+#[test]
+fn determinants_and_inverses_match_glam() {
+    use protok::glam::{Mat2, Mat3, Mat4};
+    let m2 = [2.0, 1.0, -1.0, 3.0];
+    let m3 = [1.0, 2.0, 0.0, 0.0, 1.0, 4.0, 5.0, 6.0, 0.5];
+    let m4 = [
+        2.0, 0.0, 1.0, 0.0, 1.0, 3.0, 0.0, 0.0, 0.0, 1.0, 4.0, 1.0, 0.0, 0.0, 2.0, 5.0,
+    ];
+    // `z` (zero at run time) keeps naga from folding the matrices into constants.
+    let wgsl = "
+        @fragment fn fs(@builtin(position) p: vec4<f32>) -> @location(0) vec4<f32> {
+            let z = p.x * 0.0;
+            let a = mat2x2<f32>(2.0 + z, 1.0, -1.0, 3.0);
+            let b = mat3x3<f32>(1.0 + z, 2.0, 0.0, 0.0, 1.0, 4.0, 5.0, 6.0, 0.5);
+            let c = mat4x4<f32>(2.0 + z, 0.0, 1.0, 0.0, 1.0, 3.0, 0.0, 0.0, 0.0, 1.0, 4.0, 1.0, 0.0, 0.0, 2.0, 5.0);
+            return vec4<f32>(determinant(a), determinant(b), determinant(c), 1.0);
+        }";
+    let want = Vec4::new(
+        Mat2::from_cols_array(&m2).determinant(),
+        Mat3::from_cols_array(&m3).determinant(),
+        Mat4::from_cols_array(&m4).determinant(),
+        1.0,
+    );
+    let got = program_on_screen(wgsl);
+    assert!(got.iter().all(|&p| p == want), "{:?} != {want}", got[0]);
+
+    let glsl = "#version 450
+        layout(location = 0) out vec4 color;
+        void main() {
+            float z = gl_FragCoord.x * 0.0;
+            mat2 a = mat2(2.0 + z, 1.0, -1.0, 3.0);
+            mat3 b = mat3(1.0 + z, 2.0, 0.0, 0.0, 1.0, 4.0, 5.0, 6.0, 0.5);
+            mat4 c = mat4(2.0 + z, 0.0, 1.0, 0.0, 1.0, 3.0, 0.0, 0.0, 0.0, 1.0, 4.0, 1.0, 0.0, 0.0, 2.0, 5.0);
+            color = vec4(inverse(a)[1][0], inverse(b)[2][1], inverse(c)[3][2], inverse(c)[0][0]);
+        }";
+    let m = ShaderModule::parse(
+        "inv.frag",
+        glsl,
+        Language::Glsl(protok_shader::Stage::Fragment),
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let p = m.program("main").unwrap();
+    assert_jit(&p);
+    let fs = ProgramFs::<Vec4>::new(Bindings::new(&p)).unwrap();
+    let mut t = target();
+    Device::new(2)
+        .unwrap()
+        .draw(
+            &mut RenderTargets::new().color(&mut t),
+            &Pipeline::default(),
+            &PassVs,
+            &fs,
+            &Draw::new(&screen()),
+        )
+        .unwrap();
+    let (ia, ib, ic) = (
+        Mat2::from_cols_array(&m2).inverse(),
+        Mat3::from_cols_array(&m3).inverse(),
+        Mat4::from_cols_array(&m4).inverse(),
+    );
+    let want = Vec4::new(ia.col(1).x, ib.col(2).y, ic.col(3).z, ic.col(0).x);
+    assert_eq!(t.pixel(5, 7), want);
+    assert_eq!(t.pixel(40, 30), want);
 }

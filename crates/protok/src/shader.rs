@@ -401,8 +401,7 @@ impl<'q, V: Varyings> Fragment<'q, V> {
                 sampler.lod(tex.level_size(0), dx, dy)
             }
             LodRule::Footprint => {
-                let p = at;
-                let sides = [p[1] - p[0], p[3] - p[2], p[2] - p[0], p[3] - p[1]];
+                let sides = [at[1] - at[0], at[3] - at[2], at[2] - at[0], at[3] - at[1]];
                 sampler.lod_footprint(tex.level_size(0), sides)
             }
         };

@@ -376,13 +376,25 @@ impl<'q, V: Varyings> Fragment<'q, V> {
     /// per lane. For programs that shade a whole quad (`FragmentShader::shade_quad`).
     ///
     /// ```
-    /// # use protok::*; use protok::glam::{Vec2, Vec4};
-    /// # #[derive(Clone, Copy, Default, Varyings)] struct V { uv: Vec2 }
-    /// # fn demo(f: &Fragment<V>, tex: &Texture) {
-    /// let s = Sampler::TRILINEAR;
-    /// let all = f.texture_quad(&s, tex, |v| v.uv);
-    /// assert_eq!(all[f.lane_index()], f.texture(&s, tex, |v| v.uv));
-    /// # }
+    /// # use protok::*; use protok::glam::Vec2;
+    /// let texels = (0..16 * 16 * 4).map(|i| (i * 37 % 251) as u8).collect();
+    /// let mut tex = Texture::new(16, 16, ColorFormat::Rgba8Unorm, texels).unwrap();
+    /// tex.generate_mipmaps();
+    /// // A quad whose coordinates step 3.3 and 1.7 texels per pixel: between levels 1 and 2.
+    /// let at = |x: f32, y: f32| Vec2::new(0.1 + x * 0.21, 0.3 + y * 0.11 + x * 0.02);
+    /// let quad = Quad {
+    ///     varyings: [at(0.0, 0.0), at(1.0, 0.0), at(0.0, 1.0), at(1.0, 1.0)],
+    ///     depth: [0.5; 4], inv_w: [1.0; 4], linear: [(0.0, 0.0); 4], vertex_inv_w: [1.0; 3],
+    ///     x: 0, y: 0, coverage: 15, lower_left: false, front_facing: true, primitive_id: 0,
+    /// };
+    /// let footprint = Sampler { lod_rule: LodRule::Footprint, ..Sampler::TRILINEAR };
+    /// let aniso = Sampler { max_anisotropy: 8.0, ..Sampler::TRILINEAR };
+    /// for s in [Sampler::TRILINEAR, footprint, aniso] {
+    ///     let all = Fragment::new(&quad, 0).texture_quad(&s, &tex, |uv| *uv);
+    ///     for l in 0..4 {
+    ///         assert_eq!(all[l], Fragment::new(&quad, l).texture(&s, &tex, |uv| *uv));
+    ///     }
+    /// }
     /// ```
     #[inline(always)]
     pub fn texture_quad(

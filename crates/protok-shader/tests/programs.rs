@@ -138,6 +138,26 @@ fn render_wgsl(src: &str, verts: &[Vert], threads: usize, binds: &Binds) -> Vec<
     pixels(&t)
 }
 
+/// One draw of `verts` through [`PassVs`] and `fs` into a fresh [`target`].
+fn draw_fs<FS: FragmentShader<Varyings = Vec4>>(
+    fs: &FS,
+    verts: &[Vert],
+    threads: usize,
+) -> ColorTarget {
+    let mut t = target();
+    Device::new(threads)
+        .unwrap()
+        .draw(
+            &mut RenderTargets::new().color(&mut t),
+            &Pipeline::default(),
+            &PassVs,
+            fs,
+            &Draw::new(verts),
+        )
+        .unwrap();
+    t
+}
+
 fn covered(p: &[Vec4]) -> usize {
     p.iter().filter(|c| c.x != -7.0).count()
 }
@@ -277,17 +297,7 @@ fn program_on_screen(src: &str) -> Vec<Vec4> {
     assert_jit(&fp);
     let fb = Bindings::new(&fp);
     let fs = ProgramFs::<Vec4>::new(fb.clone()).unwrap();
-    let mut t = target();
-    Device::new(2)
-        .unwrap()
-        .draw(
-            &mut RenderTargets::new().color(&mut t),
-            &Pipeline::default(),
-            &PassVs,
-            &fs,
-            &Draw::new(&screen()),
-        )
-        .unwrap();
+    let t = draw_fs(&fs, &screen(), 2);
     pixels(&t)
 }
 
@@ -405,17 +415,7 @@ fn math_matrices_and_builtin_functions_follow_their_formulas() {
     fb.set_floats("v", &[1.0, 0.0, 2.0]).unwrap();
     fb.set_ints("k", &[3]).unwrap();
     let fs = ProgramFs::<Vec4>::new(fb.clone()).unwrap();
-    let mut t = target();
-    Device::new(1)
-        .unwrap()
-        .draw(
-            &mut RenderTargets::new().color(&mut t),
-            &Pipeline::default(),
-            &PassVs,
-            &fs,
-            &Draw::new(&screen()),
-        )
-        .unwrap();
+    let t = draw_fs(&fs, &screen(), 1);
     // m * v = col0 * 1 + col2 * 2 = (15, 18, 21).
     let want = Vec4::new(15.0 + 180.0 + 2100.0, 0.8 + 1.0, 5.0, 2.5 + 7.0);
     assert_eq!(t.pixel(5, 7), want);
@@ -491,17 +491,7 @@ fn glsl_programs_run_through_the_same_engine() {
     b.set_floats("gain", &[1.5]).unwrap();
     let fs = ProgramFs::<Vec4>::new(b.clone()).unwrap();
     let verts = triangle(attrs(), [1.0, 2.5, 0.7]);
-    let mut t = target();
-    Device::new(2)
-        .unwrap()
-        .draw(
-            &mut RenderTargets::new().color(&mut t),
-            &Pipeline::default(),
-            &PassVs,
-            &fs,
-            &Draw::new(&verts),
-        )
-        .unwrap();
+    let t = draw_fs(&fs, &verts, 2);
     let got = pixels(&t);
     let rust = render_rust(&Gain(1.5), &verts);
     let mut kept = 0;
@@ -763,17 +753,7 @@ fn determinants_and_inverses_match_glam() {
     let p = m.program("main").unwrap();
     assert_jit(&p);
     let fs = ProgramFs::<Vec4>::new(Bindings::new(&p)).unwrap();
-    let mut t = target();
-    Device::new(2)
-        .unwrap()
-        .draw(
-            &mut RenderTargets::new().color(&mut t),
-            &Pipeline::default(),
-            &PassVs,
-            &fs,
-            &Draw::new(&screen()),
-        )
-        .unwrap();
+    let t = draw_fs(&fs, &screen(), 2);
     let (ia, ib, ic) = (
         Mat2::from_cols_array(&m2).inverse(),
         Mat3::from_cols_array(&m3).inverse(),

@@ -288,6 +288,11 @@ fn ground_plane() -> (Vec<MeshVertex>, Vec<u32>) {
     (v, vec![0, 1, 2, 2, 1, 3])
 }
 
+/// The direction toward the light of the phong_tex and shadow workloads (normalised).
+fn light_dir() -> Vec3 {
+    Vec3::new(1.0, 2.0, 1.0).normalize()
+}
+
 /// The phong_tex workload's sphere, texture, eye, vertex program and pipeline.
 fn phong_tex_setup() -> (Vec<MeshVertex>, Vec<u32>, Texture, DVec3, PhongVs, Pipeline) {
     let (v, idx) = sphere(256, 512);
@@ -473,11 +478,8 @@ pub fn run(name: &str, device: &Device, opts: &BenchOptions) -> Result<BenchResu
             let mut b = protok_shader::Bindings::new(&program);
             b.set_floats("eye", &eye.as_vec3().to_array())
                 .map_err(serr)?;
-            b.set_floats(
-                "light_dir",
-                &Vec3::new(1.0, 2.0, 1.0).normalize().to_array(),
-            )
-            .map_err(serr)?;
+            b.set_floats("light_dir", &light_dir().to_array())
+                .map_err(serr)?;
             b.bind_texture("albedo", protok_shader::TextureRef::Texture(&tex))
                 .map_err(serr)?;
             b.bind_sampler("albedo_sampler", Sampler::TRILINEAR)
@@ -504,7 +506,7 @@ pub fn run(name: &str, device: &Device, opts: &BenchOptions) -> Result<BenchResu
                 albedo: &tex,
                 sampler: Sampler::TRILINEAR,
                 eye: eye.as_vec3(),
-                light_dir: Vec3::new(1.0, 2.0, 1.0).normalize(),
+                light_dir: light_dir(),
                 shadow: None,
             };
             let draw = Draw::new(&v).indexed(Indices::U32(&idx));
@@ -572,7 +574,7 @@ pub fn run(name: &str, device: &Device, opts: &BenchOptions) -> Result<BenchResu
                     albedo: &tex,
                     sampler: Sampler::TRILINEAR,
                     eye: eye.as_vec3(),
-                    light_dir: Vec3::new(1.0, 2.0, 1.0).normalize(),
+                    light_dir: light_dir(),
                     shadow: Some((&shadow_map, compare, 0.002)),
                 };
                 for (v, idx) in [(&sv, &sidx), (&pv, &pidx)] {

@@ -9,7 +9,7 @@
 //! derivatives), with the early depth test whenever the shader cannot change its outcome.
 use crate::merge::{apply_write_mask, blend, depth_test, stencil_test, stencil_write};
 use crate::pipeline::{BlendState, CompareFunction, StencilState};
-use crate::resources::format::{unorm8x4, ColorFormat, DepthFormat};
+use crate::resources::format::{rgba8_quad_to_f32, unorm8x4_quad, ColorFormat, DepthFormat};
 use crate::resources::target::{TILE_SHIFT, TILE_SIZE};
 use crate::setup::{block_inside, block_outside, RasterPrim, SUBPIXEL};
 use crate::shader::{FragmentOutput, FragmentShader, Quad};
@@ -523,13 +523,104 @@ fn depth_block(
     keys: &[u32; BLOCK_PIXELS],
     write: bool,
 ) -> u64 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use keys4::{all, eq, gt_unsigned, lt_unsigned, not};
+        match f {
+            CompareFunction::Never => 0,
+            CompareFunction::Less => keys4::block(d, origin, keys, write, lt_unsigned),
+            CompareFunction::LessEqual => {
+                keys4::block(d, origin, keys, write, |n, s| not(gt_unsigned(n, s)))
+            }
+            CompareFunction::Greater => keys4::block(d, origin, keys, write, gt_unsigned),
+            CompareFunction::GreaterEqual => {
+                keys4::block(d, origin, keys, write, |n, s| not(lt_unsigned(n, s)))
+            }
+            CompareFunction::Equal => keys4::block(d, origin, keys, write, eq),
+            CompareFunction::NotEqual => keys4::block(d, origin, keys, write, |n, s| not(eq(n, s))),
+            CompareFunction::Always => keys4::block(d, origin, keys, write, |_, _| all()),
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        const W: usize = BLOCK as usize;
+        let t = TILE_SIZE as usize;
+        let mut live = 0u64;
+        for j in 0..W {
+            let row = &mut d[origin + j * t..origin + j * t + W];
+            for i in 0..W {
+                let (n, s) = (keys[j * W + i], row[i]);
+                if f.test(n, s) {
+                    live |= 1 << (j * W + i);
+                    if write {
+                        row[i] = n;
+                    }
+                }
+            }
+        }
+        live
+    }
+}
+
+/// The block depth test four keys at a time in SSE2 registers (part of the x86-64 baseline):
+/// one comparison, one select and one mask extraction per four pixels.
+#[cfg(target_arch = "x86_64")]
+mod keys4 {
+    use super::{BLOCK, BLOCK_PIXELS};
+    use crate::resources::target::TILE_SIZE;
+    use std::arch::x86_64::{
+        __m128i, _mm_and_si128, _mm_andnot_si128, _mm_castsi128_ps, _mm_cmpeq_epi32,
+        _mm_cmpgt_epi32, _mm_cmplt_epi32, _mm_movemask_ps, _mm_or_si128, _mm_set1_epi32,
+        _mm_xor_si128,
+    };
+
+    // SAFETY (every `unsafe` below): SSE2 is part of the x86-64 baseline, so these
+    // instructions always exist; none of them touches memory.
+
+    /// Every lane passes.
     #[inline(always)]
-    fn run(
+    pub fn all() -> __m128i {
+        unsafe { _mm_set1_epi32(-1) }
+    }
+
+    /// Lanes where `n == s`.
+    #[inline(always)]
+    pub fn eq(n: __m128i, s: __m128i) -> __m128i {
+        unsafe { _mm_cmpeq_epi32(n, s) }
+    }
+
+    /// The complement of a lane mask.
+    #[inline(always)]
+    pub fn not(m: __m128i) -> __m128i {
+        unsafe { _mm_xor_si128(m, _mm_set1_epi32(-1)) }
+    }
+
+    /// Unsigned order through the signed comparison: both sides with the sign bit flipped.
+    #[inline(always)]
+    fn flip(v: __m128i) -> __m128i {
+        unsafe { _mm_xor_si128(v, _mm_set1_epi32(i32::MIN)) }
+    }
+
+    /// Lanes where `n < s` as unsigned integers.
+    #[inline(always)]
+    pub fn lt_unsigned(n: __m128i, s: __m128i) -> __m128i {
+        unsafe { _mm_cmplt_epi32(flip(n), flip(s)) }
+    }
+
+    /// Lanes where `n > s` as unsigned integers.
+    #[inline(always)]
+    pub fn gt_unsigned(n: __m128i, s: __m128i) -> __m128i {
+        unsafe { _mm_cmpgt_epi32(flip(n), flip(s)) }
+    }
+
+    /// [`super::depth_block`] with `pass(new, stored)` giving the passing lanes.
+    #[inline(always)]
+    pub fn block(
         d: &mut [u32],
         origin: usize,
         keys: &[u32; BLOCK_PIXELS],
         write: bool,
-        pass: impl Fn(u32, u32) -> bool,
+        pass: impl Fn(__m128i, __m128i) -> __m128i,
     ) -> u64 {
         const W: usize = BLOCK as usize;
         let t = TILE_SIZE as usize;
@@ -538,25 +629,21 @@ fn depth_block(
             let row: &mut [u32; W] = (&mut d[origin + j * t..origin + j * t + W])
                 .try_into()
                 .expect("a block row lies inside its tile");
-            let k: &[u32; W] = keys[j * W..j * W + W].try_into().expect("8 keys");
-            let mut bits = 0u64;
-            for i in 0..W {
-                let ok = pass(k[i], row[i]);
-                bits |= (ok as u64) << i;
+            for h in 0..W / 4 {
+                let p = j * W + 4 * h;
+                let stored: [u32; 4] = row[4 * h..4 * h + 4].try_into().expect("4 keys");
+                let new: [u32; 4] = keys[p..p + 4].try_into().expect("4 keys");
+                let (s, n): (__m128i, __m128i) = (bytemuck::cast(stored), bytemuck::cast(new));
+                let m = pass(n, s);
+                let bits = unsafe { _mm_movemask_ps(_mm_castsi128_ps(m)) } as u64;
+                live |= bits << p;
                 if write {
-                    row[i] = if ok { k[i] } else { row[i] };
+                    let v = unsafe { _mm_or_si128(_mm_and_si128(m, n), _mm_andnot_si128(m, s)) };
+                    row[4 * h..4 * h + 4].copy_from_slice(&bytemuck::cast::<__m128i, [u32; 4]>(v));
                 }
             }
-            live |= bits << (j * W);
         }
         live
-    }
-    match f {
-        CompareFunction::Less => run(d, origin, keys, write, |n, s| n < s),
-        CompareFunction::LessEqual => run(d, origin, keys, write, |n, s| n <= s),
-        CompareFunction::Greater => run(d, origin, keys, write, |n, s| n > s),
-        CompareFunction::GreaterEqual => run(d, origin, keys, write, |n, s| n >= s),
-        f => run(d, origin, keys, write, |n, s| f.test(n, s)),
     }
 }
 
@@ -633,6 +720,17 @@ fn shade_lanes<FS: FragmentShader, const M: u8>(
     stats.fragments_shaded += live.count_ones() as u64;
     let (mut discarded, mut written) = (0u64, 0u64);
     let outs = fs.shade_quad(&quad, live);
+    // The inline RGBA8 paths merge the quad's four pixels together after the lane loop:
+    // the lanes that reach the target, and their colours (blended for BLEND_RGBA8).
+    let rgba8 = M & (FAST_RGBA8 | BLEND_RGBA8) != 0;
+    let mut colors = [Vec4::ZERO; 4];
+    let mut reached = 0u8;
+    let quad_idx = lane_index(tile, qx, qy, 0);
+    let dst = if M & BLEND_RGBA8 != 0 {
+        rgba8_quad_to_f32(load_rgba8_quad(tile.colors[0], quad_idx))
+    } else {
+        [Vec4::ZERO; 4]
+    };
     for (l, &lane_key) in keys.iter().enumerate() {
         if live & (1 << l) == 0 {
             continue;
@@ -675,24 +773,23 @@ fn shade_lanes<FS: FragmentShader, const M: u8>(
         }
         written += 1;
         if M & FAST_RGBA8 != 0 {
-            tile.colors[0][idx * 4..idx * 4 + 4].copy_from_slice(&unorm8x4(out.color(0)));
+            colors[l] = out.color(0);
+            reached |= 1 << l;
             continue;
         }
         if M & BLEND_RGBA8 != 0 {
             let tc = &be.targets[0];
             if let Some(b) = &tc.blend {
-                let px = &mut tile.colors[0][idx * 4..idx * 4 + 4];
-                let dst = Vec4::new(px[0] as f32, px[1] as f32, px[2] as f32, px[3] as f32)
-                    * (1.0 / 255.0);
+                let dst = dst[l];
                 let src = out.color(0).clamp(Vec4::ZERO, Vec4::ONE);
-                let r = if be.alpha_over {
+                colors[l] = if be.alpha_over {
                     // blend() with SrcAlpha / OneMinusSrcAlpha / Add on both: the same
                     // operations, without the lookups.
                     src * Vec4::splat(src.w) + dst * Vec4::splat(1.0 - src.w)
                 } else {
                     blend(b, src, dst, tc.constant)
                 };
-                px.copy_from_slice(&unorm8x4(r));
+                reached |= 1 << l;
             }
             continue;
         }
@@ -724,8 +821,52 @@ fn shade_lanes<FS: FragmentShader, const M: u8>(
             tc.format.encode(result, px);
         }
     }
+    if rgba8 && reached != 0 {
+        store_rgba8_quad(tile.colors[0], quad_idx, unorm8x4_quad(colors), reached);
+    }
     stats.fragments_discarded += discarded;
     stats.fragments_written += written;
+}
+
+/// Byte offsets in a tile's RGBA8 colour slice of a quad's two pixel pairs (lanes 0-1 and
+/// lanes 2-3), the quad's lane 0 at pixel `idx`. Every quad of a tile lies inside it.
+#[inline(always)]
+fn rgba8_quad_rows(idx: usize) -> [usize; 2] {
+    [idx * 4, (idx + TILE_SIZE as usize) * 4]
+}
+
+/// The four RGBA8 pixels of a quad (lane order), as little-endian words.
+#[inline(always)]
+fn load_rgba8_quad(color: &[u8], idx: usize) -> [u32; 4] {
+    let mut px = [0u32; 4];
+    for (pair, at) in rgba8_quad_rows(idx).into_iter().enumerate() {
+        let b: [u8; 8] = color[at..at + 8]
+            .try_into()
+            .expect("a quad lies inside its tile");
+        let w = u64::from_le_bytes(b);
+        px[2 * pair] = w as u32;
+        px[2 * pair + 1] = (w >> 32) as u32;
+    }
+    px
+}
+
+/// Stores the lanes in `mask` of a quad's packed RGBA8 pixels; a pair of lanes both in the
+/// mask is one 8-byte store.
+#[inline(always)]
+fn store_rgba8_quad(color: &mut [u8], idx: usize, px: [u32; 4], mask: u8) {
+    for (pair, at) in rgba8_quad_rows(idx).into_iter().enumerate() {
+        let m = (mask >> (2 * pair)) & 3;
+        let (a, b) = (px[2 * pair], px[2 * pair + 1]);
+        let row: &mut [u8; 8] = (&mut color[at..at + 8])
+            .try_into()
+            .expect("a quad lies inside its tile");
+        match m {
+            3 => *row = (a as u64 | (b as u64) << 32).to_le_bytes(),
+            1 => row[..4].copy_from_slice(&a.to_le_bytes()),
+            2 => row[4..].copy_from_slice(&b.to_le_bytes()),
+            _ => {}
+        }
+    }
 }
 
 /// Stencil and depth tests of one lane (`key` is the quantized depth). Failing ops (stencil fail, depth fail) are applied

@@ -1018,3 +1018,40 @@ fn fully_covered_blocks_give_the_bits_of_the_per_quad_path() {
         }
     }
 }
+
+#[test]
+fn every_depth_function_gives_the_per_quad_bits_in_full_blocks() {
+    use protok::CompareFunction as F;
+    let mut rng = Rng::new(11);
+    for case in 0..2 {
+        let verts = block_scene(&mut rng);
+        for compare in [
+            F::Never,
+            F::Less,
+            F::Equal,
+            F::LessEqual,
+            F::Greater,
+            F::NotEqual,
+            F::GreaterEqual,
+            F::Always,
+        ] {
+            for write in [true, false] {
+                for no_discard in [false, true] {
+                    let mut p = Pipeline::default();
+                    p.depth_stencil = DepthStencilState {
+                        depth_compare: compare,
+                        depth_write: write,
+                        stencil: None,
+                    };
+                    let f = DepthFormat::D24UnormS8Uint;
+                    let whole = render_blocks(&verts, &p, f, no_discard, false);
+                    let strips = render_blocks(&verts, &p, f, no_discard, true);
+                    let what = format!("case {case} {compare:?} write {write} {no_discard}");
+                    assert_eq!(whole.2, strips.2, "{what}: fragments written");
+                    assert!(whole.0 == strips.0, "{what}: colours");
+                    assert!(whole.1 == strips.1, "{what}: depths");
+                }
+            }
+        }
+    }
+}

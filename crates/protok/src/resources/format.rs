@@ -262,6 +262,65 @@ pub fn unorm8x4(c: Vec4) -> [u8; 4] {
     word.to_le_bytes()
 }
 
+/// [`unorm8x4`] of a 2x2 quad's four colours at once, each packed as a little-endian RGBA
+/// word (lane 0 first): the same bytes. On x86-64 the four conversions share one
+/// round-to-nearest-even conversion per colour and two saturating packs (SSE2, always
+/// present there), instead of moving each channel out of the vector register.
+#[inline(always)]
+pub fn unorm8x4_quad(c: [Vec4; 4]) -> [u32; 4] {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_cvtps_epi32, _mm_packs_epi32, _mm_packus_epi16};
+        // Clamped to [0, 255] (NaN to 0) before the conversion, so the packs never saturate;
+        // the conversion rounds to nearest even like the 2^23 addition of `unorm8x4`.
+        let x = c.map(|v| Vec4::select(v.cmpgt(Vec4::ZERO), v.min(Vec4::ONE), Vec4::ZERO) * 255.0);
+        // SAFETY: SSE2 is part of the x86-64 baseline, so these instructions always exist.
+        let packed = unsafe {
+            let [a, b, c, d] = x.map(|v| _mm_cvtps_epi32(v.into()));
+            _mm_packus_epi16(_mm_packs_epi32(a, b), _mm_packs_epi32(c, d))
+        };
+        bytemuck::cast(packed)
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        c.map(|v| u32::from_le_bytes(unorm8x4(v)))
+    }
+}
+
+/// Four RGBA8 unorm pixels (little-endian words, lane 0 first) decoded to floats, each
+/// channel `x / 255` as [`unorm8_to_f32`] computes it.
+#[inline(always)]
+pub fn rgba8_quad_to_f32(px: [u32; 4]) -> [Vec4; 4] {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{
+            __m128i, _mm_cvtepi32_ps, _mm_setzero_si128, _mm_unpackhi_epi16, _mm_unpackhi_epi8,
+            _mm_unpacklo_epi16, _mm_unpacklo_epi8,
+        };
+        let v: __m128i = bytemuck::cast(px);
+        // SAFETY: SSE2 is part of the x86-64 baseline, so these instructions always exist.
+        let lanes = unsafe {
+            let z = _mm_setzero_si128();
+            let (lo, hi) = (_mm_unpacklo_epi8(v, z), _mm_unpackhi_epi8(v, z));
+            [
+                _mm_unpacklo_epi16(lo, z),
+                _mm_unpackhi_epi16(lo, z),
+                _mm_unpacklo_epi16(hi, z),
+                _mm_unpackhi_epi16(hi, z),
+            ]
+            .map(|w| _mm_cvtepi32_ps(w))
+        };
+        lanes.map(|w| Vec4::from(w) * (1.0 / 255.0))
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        px.map(|w| {
+            let b = w.to_le_bytes();
+            Vec4::new(b[0] as f32, b[1] as f32, b[2] as f32, b[3] as f32) * (1.0 / 255.0)
+        })
+    }
+}
+
 /// The sRGB electro-optical transfer function: encoded [0, 1] to linear.
 #[inline]
 pub fn srgb_to_linear(s: f32) -> f32 {
@@ -343,6 +402,48 @@ mod tests {
                     f32_to_unorm8(c.w),
                 ];
                 assert_eq!(unorm8x4(c), s, "{c}");
+            }
+        }
+    }
+
+    #[test]
+    fn quad_unorm_and_decode_equal_the_per_lane_rules() {
+        // Every byte's exact value and the midpoints between bytes (ties round to even),
+        // out-of-range values, NaN and infinities, in every lane and channel position.
+        let mut vals: Vec<f32> = (0..=255).map(|b| b as f32 / 255.0).collect();
+        vals.extend((0..255).map(|b| (b as f32 + 0.5) / 255.0));
+        vals.extend([
+            -1.0,
+            -0.0,
+            1.5,
+            f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            1e-9,
+        ]);
+        for (i, w) in vals.windows(7).enumerate() {
+            let c = [
+                Vec4::new(w[0], w[1], w[2], w[3]),
+                Vec4::new(w[4], w[5], w[6], w[0]),
+                Vec4::new(w[3], w[6], w[1], w[4]),
+                Vec4::new(w[2], w[0], w[5], w[6]),
+            ];
+            let q = unorm8x4_quad(c);
+            for l in 0..4 {
+                assert_eq!(q[l].to_le_bytes(), unorm8x4(c[l]), "window {i}, lane {l}");
+            }
+        }
+        for b in 0..=255u32 {
+            let px = [
+                b | (255 - b) << 8,
+                b << 16 | 7 << 24,
+                b << 24,
+                b.wrapping_mul(0x0101_0101),
+            ];
+            let d = rgba8_quad_to_f32(px);
+            for l in 0..4 {
+                let e = px[l].to_le_bytes().map(unorm8_to_f32);
+                assert_eq!(d[l].to_array(), e, "byte {b}, lane {l}");
             }
         }
     }

@@ -452,6 +452,7 @@ impl Device {
             },
             stream,
             stream_stopped: false,
+            prim_pool: Vec::new(),
             stats: &mut stats,
         };
         // Shaded vertices carry clip distances only when the draw uses them (smaller
@@ -544,18 +545,22 @@ impl Device {
         let capture = run.stream.is_some();
         let setup = run.raster.as_ref().map(|r| (r.1, r.2));
         let planes = run.planes;
-        let chunk_starts: Vec<usize> = range.clone().step_by(chunk).collect();
+        // Each chunk with a primitive buffer of an earlier batch where there is one.
+        let pool = &mut run.prim_pool;
+        let work: Vec<(usize, Vec<RasterPrim<S::Out>>)> = range
+            .clone()
+            .step_by(chunk)
+            .map(|s| (s, pool.pop().unwrap_or_default()))
+            .collect();
         let outs: Vec<FrontOut<S::Out>> = self.pool.install(|| {
-            chunk_starts
-                .par_iter()
-                .map(|&s| {
+            work.into_par_iter()
+                .map(|(s, mut prims)| {
                     let e = (s + chunk).min(range.end);
-                    // Room for clipping's extra triangles; a geometry program's output grows it.
-                    let mut prims: Vec<RasterPrim<S::Out>> = if setup.is_some() {
-                        Vec::with_capacity((e - s) + (e - s) / 4)
-                    } else {
-                        Vec::new()
-                    };
+                    if setup.is_some() {
+                        // Room for clipping's extra triangles; a geometry program's output
+                        // grows it.
+                        prims.reserve((e - s) + (e - s) / 4);
+                    }
                     let mut captured: Vec<VertexOutput<S::Out>> = Vec::new();
                     let mut poly: Vec<ClipVertex<S::Out, D>> = Vec::new();
                     let mut win: Vec<WindowVertex<S::Out>> = Vec::new();
@@ -570,18 +575,18 @@ impl Device {
                             match kind {
                                 PrimitiveKind::Triangle => {
                                     let [a, b, c] = v;
-                                    win.clear();
                                     if a.outcode | b.outcode | c.outcode == 0 {
-                                        // Trivially inside every plane: no copy, no clipping.
-                                        win.extend(
-                                            [a, b, c].into_iter().map(|c| setup.to_window(c)),
-                                        );
+                                        // Trivially inside every plane: no clipping, and the
+                                        // window vertices in a fixed array.
+                                        let w = [a, b, c].map(|c| setup.to_window(c));
+                                        setup.polygon(&w, prim_id, &mut prims);
                                     } else {
                                         planes.clip_triangle([a, b, c], &mut poly);
+                                        win.clear();
                                         win.extend(poly.iter().map(|c| setup.to_window(c)));
-                                    }
-                                    if win.len() >= 3 {
-                                        setup.polygon(&win, prim_id, &mut prims);
+                                        if win.len() >= 3 {
+                                            setup.polygon(&win, prim_id, &mut prims);
+                                        }
                                     }
                                 }
                                 PrimitiveKind::Line => {
@@ -627,6 +632,7 @@ impl Device {
         let rasterized: u64 = chunks.iter().map(|c| c.prims.len() as u64).sum();
         run.stats.primitives_rasterized += rasterized;
         if rasterized == 0 {
+            recycle(&mut run.prim_pool, chunks);
             return;
         }
         let tiles = split_tiles(targets, grid);
@@ -660,7 +666,17 @@ impl Device {
             _ => raster_tiles::<FS, 11>(fs, be, &chunks, tiles),
         });
         run.stats.raster.add(&stats);
+        recycle(&mut run.prim_pool, chunks);
     }
+}
+
+/// Returns the primitive buffers of a batch's chunks, emptied, to the draw's pool.
+fn recycle<V>(pool: &mut Vec<Vec<RasterPrim<V>>>, chunks: Vec<Chunk<V>>) {
+    pool.extend(chunks.into_iter().map(|c| {
+        let mut prims = c.prims;
+        prims.clear();
+        prims
+    }));
 }
 
 /// The state of one draw shared by its instance groups and batches.
@@ -681,6 +697,9 @@ struct Run<'r, 't, 'so, Vx, V, FS> {
     stream: Option<&'r mut StreamOutput<'so, V>>,
     /// Stream output overflowed earlier in this draw: nothing more is written.
     stream_stopped: bool,
+    /// Primitive buffers of earlier batches of this draw, emptied, for the next batch's
+    /// chunks (no fresh allocation, and no fresh pages to fault in, per batch).
+    prim_pool: Vec<Vec<RasterPrim<V>>>,
     stats: &'r mut DrawStats,
 }
 

@@ -666,27 +666,18 @@ fn shade_lanes<FS: FragmentShader, const M: u8>(
 ) {
     let QuadPrep { lin, depth, keys } = *prep;
 
-    let mut quad = Quad {
-        varyings: [FS::Varyings::default(); 4],
-        depth,
-        inv_w: [0.0; 4],
-        linear: lin,
-        vertex_inv_w: prim.inv_w,
-        x: qx as u32,
-        y: qy as u32,
-        coverage,
-        lower_left: be.lower_left,
-        front_facing: prim.front,
-        primitive_id: prim.prim_id,
-    };
+    // The lanes' 1/w and varyings are computed first and the quad built from them in one
+    // go: filling a default quad and then overwriting its varyings made the copy of the
+    // quad read back data just stored in smaller pieces (a store-forwarding stall).
     let [iwa, iwb, iwc] = prim.inv_w;
+    let mut varyings = [FS::Varyings::default(); 4];
+    let mut inv_w = [iwa; 4];
     if prim.planar {
         let [a0, dadx, dady] = &prim.var;
         // Equal 1/w at the vertices: the plane equations at the pixel, in window
         // coordinates of its corner (the centre offset is in a0), y up with a lower-left
         // origin.
-        for l in 0..4 {
-            quad.inv_w[l] = iwa;
+        for (l, v) in varyings.iter_mut().enumerate() {
             let px = (qx + (l as i32 & 1)) as f32;
             let row = qy + (l as i32 >> 1);
             let py = if be.lower_left {
@@ -694,17 +685,17 @@ fn shade_lanes<FS: FragmentShader, const M: u8>(
             } else {
                 row
             } as f32;
-            quad.varyings[l] = FS::Varyings::plane(a0, dadx, dady, px, py);
+            *v = FS::Varyings::plane(a0, dadx, dady, px, py);
         }
     } else {
         let [va, vb, vc] = &prim.var;
         for (l, &(lb, lc)) in lin.iter().enumerate() {
             // Perspective correction: interpolate 1/w linearly, then divide.
             let iw = (1.0 - lb - lc) * iwa + lb * iwb + lc * iwc;
-            quad.inv_w[l] = iw;
+            inv_w[l] = iw;
             if FS::Varyings::LANES > 0 {
                 let r = 1.0 / iw;
-                quad.varyings[l] = FS::Varyings::interpolate(
+                varyings[l] = FS::Varyings::interpolate(
                     va,
                     vb,
                     vc,
@@ -716,6 +707,19 @@ fn shade_lanes<FS: FragmentShader, const M: u8>(
             }
         }
     }
+    let quad = Quad {
+        varyings,
+        depth,
+        inv_w,
+        linear: lin,
+        vertex_inv_w: prim.inv_w,
+        x: qx as u32,
+        y: qy as u32,
+        coverage,
+        lower_left: be.lower_left,
+        front_facing: prim.front,
+        primitive_id: prim.prim_id,
+    };
 
     stats.fragments_shaded += live.count_ones() as u64;
     let (mut discarded, mut written) = (0u64, 0u64);

@@ -220,10 +220,10 @@ impl SetupState {
             return;
         }
         // Orientation of the whole polygon (all fan triangles share it): shoelace formula.
+        // (The next vertex without `%`: a division per edge was a visible part of setup.)
         let mut area = 0.0f64;
-        for i in 0..poly.len() {
-            let p = &poly[i];
-            let q = &poly[(i + 1) % poly.len()];
+        for (i, p) in poly.iter().enumerate() {
+            let q = poly.get(i + 1).unwrap_or(&poly[0]);
             area += p.x as f64 * q.y as f64 - q.x as f64 * p.y as f64;
         }
         if area == 0.0 || !area.is_finite() {

@@ -360,8 +360,9 @@ fn clamp(x: f32, lo: f32, hi: f32) -> f32 {
 const BLOCK_PIXELS: usize = (BLOCK * BLOCK) as usize;
 
 /// A fully covered 8x8 block at `(bx, by)` inside the tile: the barycentrics, depths, depth
-/// keys and early depth tests of its 64 pixels in one pass over the block (pixel-major
-/// arrays, so the loops vectorise), then the quads with live lanes are shaded. Every value is
+/// keys and early depth tests of its 64 pixels in one pass over the block (quad-major
+/// arrays, so the loops vectorise and each quad's lanes are one contiguous group), then the
+/// quads with live lanes are shaded. Every value is
 /// computed by the same operations as in [`shade_quad`] (lane 0 of each quad from the exact
 /// edge functions, the other lanes by the same steps), so the pixels are the same bits.
 #[inline(always)]
@@ -406,17 +407,15 @@ fn shade_block<FS: FragmentShader, const M: u8>(
             (lb0[q], lc0[q]) = lane0(prim, e_ab0, ca + dx * e[2].a + dy * e[2].b);
         }
     }
-    // Every pixel (row-major in the block): lane 0 of its quad plus its lane's step.
+    // Every pixel, quad-major (lane l of quad q at 4q + l, so that a quad's lanes are
+    // contiguous): lane 0 of its quad plus its lane's step.
     let (sb, sc) = lane_steps(prim);
     let mut lb = [0.0f32; BLOCK_PIXELS];
     let mut lc = [0.0f32; BLOCK_PIXELS];
     let mut depth = [0.0f32; BLOCK_PIXELS];
-    for j in 0..W {
-        let q_row = (j / 2) * ROW;
-        let lane_row = 2 * (j & 1);
-        for i in 0..W {
-            let p = j * W + i;
-            let (q, l) = (q_row + i / 2, lane_row + (i & 1));
+    for q in 0..BLOCK_PIXELS / 4 {
+        for l in 0..4 {
+            let p = 4 * q + l;
             lb[p] = lb0[q] + sb[l];
             lc[p] = lc0[q] + sc[l];
             depth[p] = window_depth(be, prim, lb[p], lc[p]);
@@ -434,7 +433,7 @@ fn shade_block<FS: FragmentShader, const M: u8>(
     let t = TILE_SIZE as usize;
     let origin = ((by - tile.y0) as usize) * t + (bx - tile.x0) as usize;
     let quad_at = |q: usize| (bx + 2 * (q % ROW) as i32, by + 2 * (q / ROW) as i32);
-    // Live pixels, bit p = pixel p.
+    // Live pixels, bit 4q + l = lane l of quad q.
     let mut live = u64::MAX;
     let mut depth_written = false;
     if be.early && M & (DEPTH | STENCIL) != 0 {
@@ -450,22 +449,21 @@ fn shade_block<FS: FragmentShader, const M: u8>(
             live = 0;
             for q in 0..BLOCK_PIXELS / 4 {
                 let (qx, qy) = quad_at(q);
-                let k = quad_lanes(&keys, q);
+                let k = lanes(&keys, q);
                 let m = early_tests::<M>(be, prim.front, tile, qx, qy, 0xF, &k, stats);
-                live |= spread(m, q);
+                live |= (m as u64) << (4 * q);
             }
         }
     }
     for q in 0..BLOCK_PIXELS / 4 {
-        let m = gather(live, q);
+        let m = ((live >> (4 * q)) & 0xF) as u8;
         if m != 0 {
             let (qx, qy) = quad_at(q);
-            let l_b = quad_lanes(&lb, q);
-            let l_c = quad_lanes(&lc, q);
+            let (l_b, l_c) = (lanes(&lb, q), lanes(&lc, q));
             let prep = QuadPrep {
                 lin: std::array::from_fn(|l| (l_b[l], l_c[l])),
-                depth: quad_lanes(&depth, q),
-                keys: quad_lanes(&keys, q),
+                depth: lanes(&depth, q),
+                keys: lanes(&keys, q),
             };
             shade_lanes::<FS, M>(
                 fs,
@@ -484,37 +482,15 @@ fn shade_block<FS: FragmentShader, const M: u8>(
     }
 }
 
-/// Pixel index in a block of lane `l` of quad `q`.
+/// The four lanes of quad `q` from a block's quad-major array.
 #[inline(always)]
-const fn block_pixel(q: usize, l: usize) -> usize {
-    let w = BLOCK as usize;
-    let (qx, qy) = (q % (w / 2), q / (w / 2));
-    (2 * qy + (l >> 1)) * w + 2 * qx + (l & 1)
+fn lanes<T: Copy>(a: &[T; BLOCK_PIXELS], q: usize) -> [T; 4] {
+    a[4 * q..4 * q + 4].try_into().expect("a quad's four lanes")
 }
 
-/// The four lanes of quad `q` from a block's pixel-major array.
-#[inline(always)]
-fn quad_lanes<T: Copy>(a: &[T; BLOCK_PIXELS], q: usize) -> [T; 4] {
-    std::array::from_fn(|l| a[block_pixel(q, l)])
-}
-
-/// A quad's lane mask as the bits of its pixels in a block mask.
-#[inline(always)]
-fn spread(m: u8, q: usize) -> u64 {
-    let p = block_pixel(q, 0);
-    ((m & 3) as u64) << p | ((m >> 2) as u64) << (p + BLOCK as usize)
-}
-
-/// The lane mask of quad `q` in a block mask.
-#[inline(always)]
-fn gather(mask: u64, q: usize) -> u8 {
-    let p = block_pixel(q, 0);
-    ((mask >> p) & 3) as u8 | (((mask >> (p + BLOCK as usize)) & 3) as u8) << 2
-}
-
-/// The depth test of a block's pixels (row-major `keys`) against the tile's stored keys `d`
-/// (the block's first pixel at `origin`); with `write`, the passing keys are stored. Returns
-/// the passing pixels, bit p = pixel p.
+/// The depth test of a block's pixels (quad-major `keys`: lane l of quad q at 4q + l) against
+/// the tile's stored keys `d` (row-major, the block's first pixel at `origin`); with `write`,
+/// the passing keys are stored. Returns the passing pixels, bit 4q + l.
 #[inline(always)]
 fn depth_block(
     f: CompareFunction,
@@ -543,18 +519,17 @@ fn depth_block(
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
-        const W: usize = BLOCK as usize;
+        const ROW: usize = BLOCK as usize / 2;
         let t = TILE_SIZE as usize;
         let mut live = 0u64;
-        for j in 0..W {
-            let row = &mut d[origin + j * t..origin + j * t + W];
-            for i in 0..W {
-                let (n, s) = (keys[j * W + i], row[i]);
-                if f.test(n, s) {
-                    live |= 1 << (j * W + i);
-                    if write {
-                        row[i] = n;
-                    }
+        for (p, &n) in keys.iter().enumerate() {
+            let (q, l) = (p / 4, p % 4);
+            let (x, y) = (2 * (q % ROW) + (l & 1), 2 * (q / ROW) + (l >> 1));
+            let stored = &mut d[origin + y * t + x];
+            if f.test(n, *stored) {
+                live |= 1 << p;
+                if write {
+                    *stored = n;
                 }
             }
         }
@@ -571,7 +546,7 @@ mod keys4 {
     use std::arch::x86_64::{
         __m128i, _mm_and_si128, _mm_andnot_si128, _mm_castsi128_ps, _mm_cmpeq_epi32,
         _mm_cmpgt_epi32, _mm_cmplt_epi32, _mm_movemask_ps, _mm_or_si128, _mm_set1_epi32,
-        _mm_xor_si128,
+        _mm_unpackhi_epi64, _mm_unpacklo_epi64, _mm_xor_si128,
     };
 
     // SAFETY (every `unsafe` below): SSE2 is part of the x86-64 baseline, so these
@@ -613,7 +588,9 @@ mod keys4 {
         unsafe { _mm_cmpgt_epi32(flip(n), flip(s)) }
     }
 
-    /// [`super::depth_block`] with `pass(new, stored)` giving the passing lanes.
+    /// [`super::depth_block`] with `pass(new, stored)` giving the passing lanes. Each pair of
+    /// block rows holds four quads: their stored keys are regrouped quad by quad (two rows'
+    /// halves interleaved 64 bits at a time), tested, and the results put back the same way.
     #[inline(always)]
     pub fn block(
         d: &mut [u32],
@@ -624,26 +601,52 @@ mod keys4 {
     ) -> u64 {
         const W: usize = BLOCK as usize;
         let t = TILE_SIZE as usize;
+        let load = |a: &[u32]| -> __m128i {
+            bytemuck::cast::<[u32; 4], __m128i>(a.try_into().expect("4 keys"))
+        };
         let mut live = 0u64;
-        for j in 0..W {
-            let row: &mut [u32; W] = (&mut d[origin + j * t..origin + j * t + W])
-                .try_into()
-                .expect("a block row lies inside its tile");
-            for h in 0..W / 4 {
-                let p = j * W + 4 * h;
-                let stored: [u32; 4] = row[4 * h..4 * h + 4].try_into().expect("4 keys");
-                let new: [u32; 4] = keys[p..p + 4].try_into().expect("4 keys");
-                let (s, n): (__m128i, __m128i) = (bytemuck::cast(stored), bytemuck::cast(new));
+        for r in 0..W / 2 {
+            let top = origin + 2 * r * t;
+            let bottom = top + t;
+            // Rows 2r and 2r+1 of the block, halves 0..4 and 4..8 of each: (a, b), (c, e).
+            let (a, b) = (load(&d[top..top + 4]), load(&d[top + 4..top + 8]));
+            let (c, e) = (
+                load(&d[bottom..bottom + 4]),
+                load(&d[bottom + 4..bottom + 8]),
+            );
+            // Quads 4r..4r+4: lanes 0, 1 from the upper row, lanes 2, 3 from the lower one.
+            let stored = [lo64(a, c), hi64(a, c), lo64(b, e), hi64(b, e)];
+            let mut out = stored;
+            for (k, (s, o)) in stored.into_iter().zip(out.iter_mut()).enumerate() {
+                let q = 4 * r + k;
+                let n = load(&keys[4 * q..4 * q + 4]);
                 let m = pass(n, s);
-                let bits = unsafe { _mm_movemask_ps(_mm_castsi128_ps(m)) } as u64;
-                live |= bits << p;
-                if write {
-                    let v = unsafe { _mm_or_si128(_mm_and_si128(m, n), _mm_andnot_si128(m, s)) };
-                    row[4 * h..4 * h + 4].copy_from_slice(&bytemuck::cast::<__m128i, [u32; 4]>(v));
-                }
+                live |= (unsafe { _mm_movemask_ps(_mm_castsi128_ps(m)) } as u64) << (4 * q);
+                *o = unsafe { _mm_or_si128(_mm_and_si128(m, n), _mm_andnot_si128(m, s)) };
+            }
+            if write {
+                let store = |d: &mut [u32], at: usize, v: __m128i| {
+                    d[at..at + 4].copy_from_slice(&bytemuck::cast::<__m128i, [u32; 4]>(v));
+                };
+                store(d, top, lo64(out[0], out[1]));
+                store(d, top + 4, lo64(out[2], out[3]));
+                store(d, bottom, hi64(out[0], out[1]));
+                store(d, bottom + 4, hi64(out[2], out[3]));
             }
         }
         live
+    }
+
+    /// The low 64 bits of `a` then the low 64 bits of `b`.
+    #[inline(always)]
+    fn lo64(a: __m128i, b: __m128i) -> __m128i {
+        unsafe { _mm_unpacklo_epi64(a, b) }
+    }
+
+    /// The high 64 bits of `a` then the high 64 bits of `b`.
+    #[inline(always)]
+    fn hi64(a: __m128i, b: __m128i) -> __m128i {
+        unsafe { _mm_unpackhi_epi64(a, b) }
     }
 }
 

@@ -1,7 +1,9 @@
-//! The one `unsafe` in protok: the tile loop calls its pixel back end compiled for
-//! AVX2/FMA/BMI when the CPU reports those features at run time. These tests drive that back
-//! end through the paths of the tile loop (fully covered 8x8 blocks, partial blocks, partial
-//! tiles, depth test, blending, one and two workers) on targets small enough for Miri:
+//! The `unsafe` in protok: the tile loop calls its pixel back end compiled for AVX2/FMA/BMI
+//! when the CPU reports those features at run time, and the back end uses SSE2 instructions
+//! (the x86-64 baseline) to pack and decode RGBA8 quads and for the block depth test. These
+//! tests drive that back end through the paths of the tile loop (fully covered 8x8 blocks,
+//! partial blocks, partial tiles, depth test, blending, one and two workers) on targets small
+//! enough for Miri:
 //!
 //! ```text
 //! MIRIFLAGS="-Zmiri-tree-borrows -Zmiri-ignore-leaks" \

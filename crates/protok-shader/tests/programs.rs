@@ -80,18 +80,7 @@ fn render_rust<FS: FragmentShader<Varyings = Vec4, Output = Vec4>>(
     fs: &FS,
     verts: &[Vert],
 ) -> Vec<Vec4> {
-    let mut t = target();
-    Device::new(2)
-        .unwrap()
-        .draw(
-            &mut RenderTargets::new().color(&mut t),
-            &Pipeline::default(),
-            &PassVs,
-            fs,
-            &Draw::new(verts),
-        )
-        .unwrap();
-    pixels(&t)
+    pixels(&draw_fs(fs, verts, 2))
 }
 
 /// What a test binds: uniforms, textures, samplers.
@@ -124,18 +113,7 @@ fn render_wgsl(src: &str, verts: &[Vert], threads: usize, binds: &Binds) -> Vec<
         fb.bind_sampler(n, *v).unwrap();
     }
     let fs = ProgramFs::<Vec4>::new(fb.clone()).unwrap();
-    let mut t = target();
-    Device::new(threads)
-        .unwrap()
-        .draw(
-            &mut RenderTargets::new().color(&mut t),
-            &Pipeline::default(),
-            &vs,
-            &fs,
-            &Draw::new(verts),
-        )
-        .unwrap();
-    pixels(&t)
+    pixels(&draw_with(&vs, &fs, verts, threads))
 }
 
 /// One draw of `verts` through [`PassVs`] and `fs` into a fresh [`target`].
@@ -144,13 +122,22 @@ fn draw_fs<FS: FragmentShader<Varyings = Vec4>>(
     verts: &[Vert],
     threads: usize,
 ) -> ColorTarget {
+    draw_with(&PassVs, fs, verts, threads)
+}
+
+/// One draw of `verts` through `vs` and `fs` into a fresh [`target`].
+fn draw_with<VS, FS>(vs: &VS, fs: &FS, verts: &[Vert], threads: usize) -> ColorTarget
+where
+    VS: VertexShader<Vertex = Vert, Varyings = Vec4>,
+    FS: FragmentShader<Varyings = Vec4>,
+{
     let mut t = target();
     Device::new(threads)
         .unwrap()
         .draw(
             &mut RenderTargets::new().color(&mut t),
             &Pipeline::default(),
-            &PassVs,
+            vs,
             fs,
             &Draw::new(verts),
         )

@@ -154,13 +154,15 @@ pub trait FragmentShader: Sync {
     /// once (run-time programs, helper lanes included) override it.
     #[inline(always)]
     fn shade_quad(&self, quad: &Quad<Self::Varyings>, live: u8) -> [Option<Self::Output>; 4] {
-        std::array::from_fn(|l| {
+        // A plain loop rather than `array::from_fn`: the compiler inlines the program into the
+        // rasterizer (and its wide instruction set) instead of calling a closure per lane.
+        let mut out = [None; 4];
+        for (l, o) in out.iter_mut().enumerate() {
             if live & (1 << l) != 0 {
-                self.shade(&Fragment::new(quad, l))
-            } else {
-                None
+                *o = self.shade(&Fragment::new(quad, l));
             }
-        })
+        }
+        out
     }
 }
 
@@ -417,7 +419,7 @@ impl<'q, V: Varyings> Fragment<'q, V> {
                 sampler.lod_footprint(tex.level_size(0), sides)
             }
         };
-        at.map(|p| sampler.sample_level(tex, p, lambda))
+        sampler.sample_level_quad(tex, at, lambda)
     }
 
     /// Projective sampling (`textureProj(tex, stq)`): samples at `(s, t) / q`, with the

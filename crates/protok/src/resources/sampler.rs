@@ -399,6 +399,44 @@ impl Sampler {
         }
     }
 
+    /// [`sample_level`](Self::sample_level) at four points with one λ (a quad's coarse λ):
+    /// the level(s) are picked once, and each point is filtered as `sample_level` filters it,
+    /// so the colours are the same bit for bit.
+    ///
+    /// ```
+    /// # use protok::*; use protok::glam::Vec2;
+    /// let texels = (0..8 * 8 * 4).map(|i| (i * 29 % 253) as u8).collect();
+    /// let mut tex = Texture::new(8, 8, ColorFormat::Rgba8Unorm, texels).unwrap();
+    /// tex.generate_mipmaps();
+    /// let at = [0.1, 0.35, 0.6, 0.93].map(|u| Vec2::new(u, 1.0 - u * 0.7));
+    /// for lambda in [-1.0, 0.0, 0.4, 1.5, 2.0, 9.0] {
+    ///     let quad = Sampler::TRILINEAR.sample_level_quad(&tex, at, lambda);
+    ///     for l in 0..4 {
+    ///         assert_eq!(quad[l], Sampler::TRILINEAR.sample_level(&tex, at[l], lambda));
+    ///     }
+    /// }
+    /// ```
+    #[inline(always)]
+    pub fn sample_level_quad(
+        &self,
+        tex: &impl TexelSource,
+        at: [Vec2; 4],
+        lambda: f32,
+    ) -> [Vec4; 4] {
+        let (level, f, next) = self.pick_levels(lambda, tex);
+        // Loops, not `array::map` closures, so that the filtering inlines into the caller.
+        let mut out = [Vec4::ZERO; 4];
+        for (o, &p) in out.iter_mut().zip(&at) {
+            *o = self.filter_2d(tex, level, p, 0, f);
+        }
+        if let Some((d, t)) = next {
+            for (a, &p) in out.iter_mut().zip(&at) {
+                *a = *a + (self.filter_2d(tex, d, p, 0, f) - *a) * t;
+            }
+        }
+        out
+    }
+
     /// Nearest or bilinear filtering within level `level`, layer 0.
     #[inline]
     pub fn filter_level(&self, tex: &impl TexelSource, level: u32, uv: Vec2, f: Filter) -> Vec4 {

@@ -6,7 +6,7 @@
 //! 24-bit depth buffer, front faces counter-clockwise.
 use crate::programs::{
     bench_checker, to_f32, ColorTimesTexture, ColorVertex, MeshVertex, PassThrough, PhongFs,
-    PhongVs,
+    PhongVs, PositionVs, ShadowedPhongVs, ShadowedVaryings,
 };
 use protok::glam::{DMat4, DVec3, Mat4, Vec2, Vec3, Vec4};
 use protok::{
@@ -15,6 +15,7 @@ use protok::{
     FragmentShader, Indices, Pipeline, RenderTargets, Sampler, Texture, Varyings, VertexIds,
     VertexOutput, VertexShader, Wrap,
 };
+use std::marker::PhantomData;
 use std::time::Instant;
 
 /// Width of every workload's target.
@@ -299,7 +300,6 @@ fn phong_tex_setup() -> (Vec<MeshVertex>, Vec<u32>, Texture, DVec3, PhongVs, Pip
     let eye = DVec3::new(0.0, 0.0, 2.0);
     let vs = PhongVs {
         mvp: to_f32(camera(eye, DVec3::ZERO)),
-        light: Mat4::IDENTITY,
     };
     let mut p = gl_pipeline();
     p.depth_stencil = DepthStencilState::LESS_WRITE;
@@ -508,6 +508,7 @@ pub fn run(name: &str, device: &Device, opts: &BenchOptions) -> Result<BenchResu
                 eye: eye.as_vec3(),
                 light_dir: light_dir(),
                 shadow: None,
+                varyings: PhantomData,
             };
             let draw = Draw::new(&v).indexed(Indices::U32(&idx));
             let t = one_draw(
@@ -531,11 +532,11 @@ pub fn run(name: &str, device: &Device, opts: &BenchOptions) -> Result<BenchResu
                 DepthStencilTarget::new(2048, 2048, DepthFormat::D24UnormS8Uint).map_err(err)?;
             let light_vp = light_view_projection();
             let eye = DVec3::new(0.0, 2.0, 6.0);
-            let depth_vs = PhongVs {
+            // The depth pass outputs only positions (its fragment program reads nothing).
+            let depth_vs = PositionVs {
                 mvp: to_f32(light_vp),
-                light: Mat4::IDENTITY,
             };
-            let cam_vs = PhongVs {
+            let cam_vs = ShadowedPhongVs {
                 mvp: to_f32(camera(eye, DVec3::new(0.0, -0.5, 0.0))),
                 light: to_f32(ndc_to_shadow_uv() * light_vp),
             };
@@ -576,6 +577,7 @@ pub fn run(name: &str, device: &Device, opts: &BenchOptions) -> Result<BenchResu
                     eye: eye.as_vec3(),
                     light_dir: light_dir(),
                     shadow: Some((&shadow_map, compare, 0.002)),
+                    varyings: PhantomData::<fn() -> ShadowedVaryings>,
                 };
                 for (v, idx) in [(&sv, &sidx), (&pv, &pidx)] {
                     let r = device.draw(

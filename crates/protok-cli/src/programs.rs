@@ -1,9 +1,10 @@
 //! Shader programs and assets shared by the benchmarks and trace replay.
 use protok::glam::{DMat4, Mat4, Vec2, Vec3, Vec4};
 use protok::{
-    ColorFormat, Fragment, FragmentShader, MipLevel, Sampler, TexelSource, Texture, Varyings,
+    ColorFormat, Fragment, FragmentShader, MipLevel, Quad, Sampler, TexelSource, Texture, Varyings,
     VertexIds, VertexOutput, VertexShader,
 };
+use std::marker::PhantomData;
 
 /// Vertex with a clip-space (or object-space) position, a colour and a texture coordinate.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -179,16 +180,56 @@ pub struct PhongVaryings {
     pub normal: Vec3,
     /// Texture coordinate.
     pub uv: Vec2,
+}
+
+/// [`PhongVaryings`] plus the position in the shadow map's [0, 1]^3 space: the shadow
+/// workload's camera pass.
+#[derive(Clone, Copy, Debug, Default, Varyings)]
+pub struct ShadowedVaryings {
+    /// World position.
+    pub pos: Vec3,
+    /// World normal.
+    pub normal: Vec3,
+    /// Texture coordinate.
+    pub uv: Vec2,
     /// Position in the shadow map's [0, 1]^3 space.
     pub light_pos: Vec3,
 }
 
-/// Vertex program: `H = mul(P, WVP)`, world = object space; plus the shadow-map coordinate.
+/// What [`PhongFs`] reads from its varyings.
+pub trait PhongInput: Varyings {
+    /// Position, normal and texture coordinate.
+    fn surface(&self) -> (Vec3, Vec3, Vec2);
+    /// The position in the shadow map's space, for shadowed varyings.
+    fn light_pos(&self) -> Option<Vec3>;
+}
+
+impl PhongInput for PhongVaryings {
+    #[inline(always)]
+    fn surface(&self) -> (Vec3, Vec3, Vec2) {
+        (self.pos, self.normal, self.uv)
+    }
+    #[inline(always)]
+    fn light_pos(&self) -> Option<Vec3> {
+        None
+    }
+}
+
+impl PhongInput for ShadowedVaryings {
+    #[inline(always)]
+    fn surface(&self) -> (Vec3, Vec3, Vec2) {
+        (self.pos, self.normal, self.uv)
+    }
+    #[inline(always)]
+    fn light_pos(&self) -> Option<Vec3> {
+        Some(self.light_pos)
+    }
+}
+
+/// Vertex program: `H = mul(P, WVP)`, world = object space.
 pub struct PhongVs {
     /// Model-view-projection.
     pub mvp: Mat4,
-    /// `T * LIGHT_VP` (NDC to [0, 1] times the light's view-projection).
-    pub light: Mat4,
 }
 
 impl VertexShader for PhongVs {
@@ -196,10 +237,34 @@ impl VertexShader for PhongVs {
     type Varyings = PhongVaryings;
     #[inline(always)]
     fn shade(&self, v: &MeshVertex, _: VertexIds) -> VertexOutput<PhongVaryings> {
+        VertexOutput::new(
+            self.mvp * v.pos.extend(1.0),
+            PhongVaryings {
+                pos: v.pos,
+                normal: v.normal,
+                uv: v.uv,
+            },
+        )
+    }
+}
+
+/// [`PhongVs`] plus the shadow-map coordinate `light * P`.
+pub struct ShadowedPhongVs {
+    /// Model-view-projection.
+    pub mvp: Mat4,
+    /// `T * LIGHT_VP` (NDC to [0, 1] times the light's view-projection).
+    pub light: Mat4,
+}
+
+impl VertexShader for ShadowedPhongVs {
+    type Vertex = MeshVertex;
+    type Varyings = ShadowedVaryings;
+    #[inline(always)]
+    fn shade(&self, v: &MeshVertex, _: VertexIds) -> VertexOutput<ShadowedVaryings> {
         let p = v.pos.extend(1.0);
         VertexOutput::new(
             self.mvp * p,
-            PhongVaryings {
+            ShadowedVaryings {
                 pos: v.pos,
                 normal: v.normal,
                 uv: v.uv,
@@ -209,9 +274,24 @@ impl VertexShader for PhongVs {
     }
 }
 
+/// Position only (`gl_Position = MVP * P`, no outputs): the vertex program of a depth pass.
+pub struct PositionVs {
+    /// Model-view-projection.
+    pub mvp: Mat4,
+}
+
+impl VertexShader for PositionVs {
+    type Vertex = MeshVertex;
+    type Varyings = ();
+    #[inline(always)]
+    fn shade(&self, v: &MeshVertex, _: VertexIds) -> VertexOutput<()> {
+        VertexOutput::new(self.mvp * v.pos.extend(1.0), ())
+    }
+}
+
 /// Blinn-Phong with one directional light, a texture for albedo and an optional shadow map
-/// (the `phong_tex` and `shadow` workloads).
-pub struct PhongFs<'a, S: TexelSource> {
+/// (the shadow workload; used with [`ShadowedVaryings`]).
+pub struct PhongFs<'a, S: TexelSource, V = PhongVaryings> {
     /// Albedo texture.
     pub albedo: &'a Texture,
     /// Its sampler (trilinear).
@@ -222,17 +302,35 @@ pub struct PhongFs<'a, S: TexelSource> {
     pub light_dir: Vec3,
     /// Shadow map and its comparison sampler, with the depth bias subtracted from z.
     pub shadow: Option<(&'a S, Sampler, f32)>,
+    /// The varyings read.
+    pub varyings: PhantomData<fn() -> V>,
 }
 
-impl<S: TexelSource> FragmentShader for PhongFs<'_, S> {
-    type Varyings = PhongVaryings;
+impl<S: TexelSource, V: PhongInput> PhongFs<'_, S, V> {
+    /// The shadow term at a point of the shadow map's space (1 = lit).
+    #[inline(always)]
+    fn lit(&self, light_pos: Option<Vec3>) -> f32 {
+        match (&self.shadow, light_pos) {
+            (Some((map, s, bias)), Some(p)) => {
+                s.sample_compare(*map, Vec2::new(p.x, p.y), p.z - bias)
+            }
+            _ => 1.0,
+        }
+    }
+}
+
+impl<S: TexelSource, V: PhongInput> FragmentShader for PhongFs<'_, S, V> {
+    type Varyings = V;
     type Output = Vec4;
     const MAY_DISCARD: bool = false;
+
+    /// One fragment: the reference form of the program, which [`Self::shade_quad`] runs
+    /// four lanes at a time.
     #[inline(always)]
-    fn shade(&self, f: &Fragment<PhongVaryings>) -> Option<Vec4> {
-        let v = f.varyings();
-        let n = v.normal.normalize();
-        let view = (self.eye - v.pos).normalize();
+    fn shade(&self, f: &Fragment<V>) -> Option<Vec4> {
+        let (pos, normal, _) = f.varyings().surface();
+        let n = normal.normalize();
+        let view = (self.eye - pos).normalize();
         let l = self.light_dir;
         let h = (l + view).normalize();
         let ndl = n.dot(l).max(0.0);
@@ -242,18 +340,276 @@ impl<S: TexelSource> FragmentShader for PhongFs<'_, S> {
         } else {
             0.0
         };
-        let lit = match &self.shadow {
-            Some((map, s, bias)) => s.sample_compare(
-                *map,
-                Vec2::new(v.light_pos.x, v.light_pos.y),
-                v.light_pos.z - bias,
-            ),
-            None => 1.0,
-        };
-        let albedo = f.texture(&self.sampler, self.albedo, |v| v.uv);
+        let lit = self.lit(f.varyings().light_pos());
+        let albedo = f.texture(&self.sampler, self.albedo, |v| v.surface().2);
         let ambient = Vec3::splat(0.1);
         let rgb =
             albedo.truncate() * (ambient + lit * ndl * Vec3::ONE) + lit * spec * Vec3::splat(0.5);
         Some(rgb.extend(1.0))
+    }
+
+    /// The whole quad at once, as a shader compiler runs it: the vector arithmetic on the
+    /// four lanes side by side (structure of arrays, one SIMD operation per step) and the
+    /// texture's λ once for the quad. Each lane performs the same IEEE operations in the same
+    /// order as [`Self::shade`], so the colours are the same bit for bit.
+    #[inline(always)]
+    fn shade_quad(&self, quad: &Quad<V>, live: u8) -> [Option<Vec4>; 4] {
+        let surface = quad.varyings.map(|v| v.surface());
+        let n = V3x4::of(surface.map(|s| s.1)).normalize();
+        let view = (V3x4::splat(self.eye) - V3x4::of(surface.map(|s| s.0))).normalize();
+        let l = V3x4::splat(self.light_dir);
+        let h = (l + view).normalize();
+        let zero = F4::splat(0.0);
+        let ndl = n.dot(l).max(zero);
+        let mut spec = n.dot(h).max(zero);
+        for _ in 0..5 {
+            spec = spec * spec;
+        }
+        let spec = F4::select(ndl.gt(zero), spec, zero);
+        let mut lit = F4::splat(1.0);
+        if self.shadow.is_some() {
+            for (k, v) in quad.varyings.iter().enumerate() {
+                if live & (1 << k) != 0 {
+                    lit.0[k] = self.lit(v.light_pos());
+                }
+            }
+        }
+        let albedo =
+            Fragment::new(quad, 0).texture_quad(&self.sampler, self.albedo, |v| v.surface().2);
+        // albedo * (ambient + lit * ndl * 1) + lit * spec * 0.5, per channel.
+        let diffuse = F4::splat(0.1) + lit * ndl * F4::splat(1.0);
+        let specular = lit * spec * F4::splat(0.5);
+        let channel = |c: usize| F4(albedo.map(|a| a[c])) * diffuse + specular;
+        let (r, g, b) = (channel(0), channel(1), channel(2));
+        let mut out = [None; 4];
+        for (k, o) in out.iter_mut().enumerate() {
+            if live & (1 << k) != 0 {
+                *o = Some(Vec4::new(r.0[k], g.0[k], b.0[k], 1.0));
+            }
+        }
+        out
+    }
+}
+
+/// Four `f32` lanes, one per fragment of a quad. Each operation is written lane by lane over
+/// a fixed array, the shape the compiler turns into one SSE instruction.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct F4([f32; 4]);
+
+impl F4 {
+    #[inline(always)]
+    fn splat(v: f32) -> Self {
+        F4([v; 4])
+    }
+    #[inline(always)]
+    fn zip(self, o: Self, f: impl Fn(f32, f32) -> f32) -> Self {
+        let mut r = [0.0; 4];
+        for (k, r) in r.iter_mut().enumerate() {
+            *r = f(self.0[k], o.0[k]);
+        }
+        F4(r)
+    }
+    /// Lane-wise `f32::max`.
+    #[inline(always)]
+    fn max(self, o: Self) -> Self {
+        self.zip(o, f32::max)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        self.zip(self, |a, _| a.sqrt())
+    }
+    /// 1.0 where `self > o`, else 0.0 (a mask for [`F4::select`]).
+    #[inline(always)]
+    fn gt(self, o: Self) -> Self {
+        self.zip(o, |a, b| if a > b { 1.0 } else { 0.0 })
+    }
+    /// `a` in the lanes where `mask` is 1.0, `b` elsewhere.
+    #[inline(always)]
+    fn select(mask: Self, a: Self, b: Self) -> Self {
+        let mut r = b.0;
+        for (k, r) in r.iter_mut().enumerate() {
+            if mask.0[k] != 0.0 {
+                *r = a.0[k];
+            }
+        }
+        F4(r)
+    }
+}
+
+macro_rules! f4_op {
+    ($tr:ident, $f:ident, $op:tt) => {
+        impl std::ops::$tr for F4 {
+            type Output = F4;
+            #[inline(always)]
+            fn $f(self, o: F4) -> F4 {
+                self.zip(o, |a, b| a $op b)
+            }
+        }
+    };
+}
+f4_op!(Add, add, +);
+f4_op!(Sub, sub, -);
+f4_op!(Mul, mul, *);
+f4_op!(Div, div, /);
+
+/// A `Vec3` per lane, stored by component ([`F4`] each).
+#[derive(Clone, Copy, Debug)]
+struct V3x4 {
+    x: F4,
+    y: F4,
+    z: F4,
+}
+
+impl V3x4 {
+    #[inline(always)]
+    fn of(v: [Vec3; 4]) -> Self {
+        V3x4 {
+            x: F4(v.map(|v| v.x)),
+            y: F4(v.map(|v| v.y)),
+            z: F4(v.map(|v| v.z)),
+        }
+    }
+    #[inline(always)]
+    fn splat(v: Vec3) -> Self {
+        V3x4 {
+            x: F4::splat(v.x),
+            y: F4::splat(v.y),
+            z: F4::splat(v.z),
+        }
+    }
+    /// `Vec3::dot`: `(x*x') + (y*y') + (z*z')`.
+    #[inline(always)]
+    fn dot(self, o: Self) -> F4 {
+        self.x * o.x + self.y * o.y + self.z * o.z
+    }
+    /// `Vec3::normalize`: times `1 / sqrt(dot(v, v))`.
+    #[inline(always)]
+    fn normalize(self) -> Self {
+        let r = F4::splat(1.0) / self.dot(self).sqrt();
+        V3x4 {
+            x: self.x * r,
+            y: self.y * r,
+            z: self.z * r,
+        }
+    }
+}
+
+impl std::ops::Add for V3x4 {
+    type Output = V3x4;
+    #[inline(always)]
+    fn add(self, o: V3x4) -> V3x4 {
+        V3x4 {
+            x: self.x + o.x,
+            y: self.y + o.y,
+            z: self.z + o.z,
+        }
+    }
+}
+
+impl std::ops::Sub for V3x4 {
+    type Output = V3x4;
+    #[inline(always)]
+    fn sub(self, o: V3x4) -> V3x4 {
+        V3x4 {
+            x: self.x - o.x,
+            y: self.y - o.y,
+            z: self.z - o.z,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use protok::{CompareFunction, DepthFormat, DepthStencilTarget, Filter, Wrap};
+
+    /// A quad of shadowed varyings whose values follow a small pseudo-random walk.
+    fn quad(seed: u32) -> Quad<ShadowedVaryings> {
+        let mut s = seed.wrapping_mul(2_654_435_761).wrapping_add(12345);
+        let mut r = move || {
+            s ^= s << 13;
+            s ^= s >> 17;
+            s ^= s << 5;
+            (s % 20_000) as f32 / 10_000.0 - 1.0
+        };
+        let mut v3 = || Vec3::new(r(), r(), r());
+        let base = ShadowedVaryings {
+            pos: v3(),
+            normal: v3(),
+            uv: v3().truncate(),
+            light_pos: v3() * 0.5 + Vec3::splat(0.5),
+        };
+        let step = ShadowedVaryings {
+            pos: v3() * 0.01,
+            normal: v3() * 0.02,
+            uv: v3().truncate() * 0.003,
+            light_pos: v3() * 0.001,
+        };
+        let at = |i: f32| ShadowedVaryings {
+            pos: base.pos + step.pos * i,
+            normal: base.normal + step.normal * i,
+            uv: base.uv + step.uv * i,
+            light_pos: base.light_pos + step.light_pos * i,
+        };
+        Quad {
+            varyings: [at(0.0), at(1.0), at(1.7), at(2.9)],
+            depth: [0.5; 4],
+            inv_w: [1.0; 4],
+            linear: [(0.0, 0.0); 4],
+            vertex_inv_w: [1.0; 3],
+            x: 0,
+            y: 0,
+            coverage: 15,
+            lower_left: true,
+            front_facing: true,
+            primitive_id: 0,
+        }
+    }
+
+    #[test]
+    fn phong_quads_shade_as_their_fragments_do() {
+        let tex = bench_checker();
+        let mut map = DepthStencilTarget::new(64, 64, DepthFormat::D24UnormS8Uint).unwrap();
+        map.clear_depth(0.5);
+        let compare = Sampler {
+            min_filter: Filter::Linear,
+            mag_filter: Filter::Linear,
+            wrap_u: Wrap::ClampToEdge,
+            wrap_v: Wrap::ClampToEdge,
+            compare: Some(CompareFunction::LessEqual),
+            ..Sampler::default()
+        };
+        for shadow in [None, Some((&map, compare, 0.002))] {
+            let fs = PhongFs {
+                albedo: &tex,
+                sampler: Sampler::TRILINEAR,
+                eye: Vec3::new(0.0, 2.0, 6.0),
+                light_dir: Vec3::new(1.0, 2.0, 1.0).normalize(),
+                shadow,
+                varyings: PhantomData::<fn() -> ShadowedVaryings>,
+            };
+            let (mut bright, mut dark) = (0, 0);
+            for seed in 0..2000 {
+                let q = quad(seed);
+                let live = (seed % 15 + 1) as u8;
+                let all = fs.shade_quad(&q, live);
+                for (l, out) in all.iter().enumerate() {
+                    let expect = (live & (1 << l) != 0).then(|| {
+                        fs.shade(&Fragment::new(&q, l))
+                            .expect("the program never discards")
+                    });
+                    assert_eq!(*out, expect, "seed {seed}, lane {l}");
+                    if let Some(c) = out {
+                        if c.x > 0.2 {
+                            bright += 1;
+                        } else {
+                            dark += 1;
+                        }
+                    }
+                }
+            }
+            // Lit and unlit (back-facing or shadowed) lanes both occur.
+            assert!(bright > 100 && dark > 100, "{bright} bright, {dark} dark");
+        }
     }
 }

@@ -573,24 +573,36 @@ impl Sampler {
     pub fn sample_compare(&self, tex: &impl TexelSource, uv: Vec2, z_ref: f32) -> f32 {
         let op = self.compare.unwrap_or(CompareFunction::LessEqual);
         let (w, h) = tex.level_size(0);
-        let cmp = |i: i32, j: i32| -> f32 {
-            let d = self.texel(tex, 0, i, j, w, h).x;
-            if op.test(z_ref.clamp(0.0, 1.0), d) {
-                1.0
-            } else {
-                0.0
-            }
-        };
+        let z = z_ref.clamp(0.0, 1.0);
+        let pass = |d: f32| if op.test(z, d) { 1.0 } else { 0.0 };
         let u = uv.x * w as f32;
         let v = uv.y * h as f32;
         match self.mag_filter {
-            Filter::Nearest => cmp(floor_i32(u), floor_i32(v)),
+            Filter::Nearest => pass(self.texel(tex, 0, floor_i32(u), floor_i32(v), w, h).x),
             Filter::Linear => {
                 let (u, v) = (u - 0.5, v - 0.5);
                 let (i0, j0) = (floor_i32(u), floor_i32(v));
                 let (a, b) = (fract(u), fract(v));
-                let top = cmp(i0, j0) * (1.0 - a) + cmp(i0 + 1, j0) * a;
-                let bottom = cmp(i0, j0 + 1) * (1.0 - a) + cmp(i0 + 1, j0 + 1) * a;
+                // The 2x2 stored depths: one footprint fetch where every tap is a texel.
+                let d = match (
+                    self.wrap_u.texel(i0, w),
+                    self.wrap_u.texel(i0 + 1, w),
+                    self.wrap_v.texel(j0, h),
+                    self.wrap_v.texel(j0 + 1, h),
+                ) {
+                    (Some(x0), Some(x1), Some(y0), Some(y1)) => {
+                        let [t00, t10, t01, t11] = tex.fetch_footprint(0, [x0, x1], [y0, y1], 0);
+                        [t00.x, t10.x, t01.x, t11.x]
+                    }
+                    _ => [
+                        self.texel(tex, 0, i0, j0, w, h).x,
+                        self.texel(tex, 0, i0 + 1, j0, w, h).x,
+                        self.texel(tex, 0, i0, j0 + 1, w, h).x,
+                        self.texel(tex, 0, i0 + 1, j0 + 1, w, h).x,
+                    ],
+                };
+                let top = pass(d[0]) * (1.0 - a) + pass(d[1]) * a;
+                let bottom = pass(d[2]) * (1.0 - a) + pass(d[3]) * a;
                 top * (1.0 - b) + bottom * b
             }
         }

@@ -402,6 +402,21 @@ impl DepthStencilTarget {
         self.format.dequantize(self.depth[self.grid.index(x, y)])
     }
 
+    /// The stored depths at (xs[0], ys[0]), (xs[1], ys[0]), (xs[0], ys[1]), (xs[1], ys[1]),
+    /// coordinates clamped to the edge: [`depth_clamped`](Self::depth_clamped) of each.
+    #[inline(always)]
+    pub fn depth_footprint(&self, xs: [u32; 2], ys: [u32; 2]) -> [f32; 4] {
+        let (w, h) = (self.width(), self.height());
+        let [x0, x1] = xs.map(|x| x.min(w - 1));
+        let [y0, y1] = ys.map(|y| y.min(h - 1));
+        let keys = [(x0, y0), (x1, y0), (x0, y1), (x1, y1)];
+        let mut out = [0.0; 4];
+        for (o, (x, y)) in out.iter_mut().zip(keys) {
+            *o = self.format.dequantize(self.depth[self.grid.index(x, y)]);
+        }
+        out
+    }
+
     /// Stencil at pixel (x, y) (0 without a stencil aspect).
     pub fn stencil(&self, x: u32, y: u32) -> u8 {
         assert!(
@@ -451,6 +466,71 @@ impl DepthStencilTarget {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::{CompareFunction, Filter, Sampler, TexelSource, Texture, Wrap};
+    use glam::Vec2;
+
+    /// A 70x40 D24 target (two tile columns) with a depth ramp with steps and noise.
+    fn ramp_target() -> DepthStencilTarget {
+        let mut t = DepthStencilTarget::new(70, 40, DepthFormat::D24UnormS8Uint).unwrap();
+        for y in 0..40u32 {
+            for x in 0..70u32 {
+                let z = ((x * 7 + y * 13) % 50) as f32 / 50.0 + ((x * y) % 3) as f32 * 0.001;
+                let i = t.grid.index(x, y);
+                t.depth[i] = t.format.quantize(z);
+            }
+        }
+        t
+    }
+
+    #[test]
+    fn depth_footprints_are_the_clamped_depths() {
+        let t = ramp_target();
+        for (xs, ys) in [([0, 1], [0, 1]), ([63, 64], [31, 32]), ([68, 69], [38, 39])] {
+            let f = t.depth_footprint(xs, ys);
+            let expect = [(0, 0), (1, 0), (0, 1), (1, 1)]
+                .map(|(i, j)| t.depth_clamped(xs[i] as i32, ys[j] as i32));
+            assert_eq!(f, expect);
+        }
+        // Past the edge: clamped, like depth_clamped.
+        let f = t.depth_footprint([69, 900], [39, 40]);
+        assert_eq!(f, [t.depth(69, 39); 4]);
+    }
+
+    #[test]
+    fn shadow_lookups_equal_those_of_a_float_texture_of_the_same_depths() {
+        let t = ramp_target();
+        let depths = t.read_depth();
+        let bytes = depths.iter().flat_map(|d| d.to_le_bytes()).collect();
+        let tex = Texture::new(70, 40, ColorFormat::R32Float, bytes).unwrap();
+        assert_eq!(tex.fetch(0, 5, 7).x, t.depth(5, 7));
+        for wrap in [Wrap::ClampToEdge, Wrap::ClampToBorder, Wrap::Repeat] {
+            for filter in [Filter::Nearest, Filter::Linear] {
+                let s = Sampler {
+                    mag_filter: filter,
+                    min_filter: filter,
+                    wrap_u: wrap,
+                    wrap_v: wrap,
+                    compare: Some(CompareFunction::LessEqual),
+                    ..Sampler::default()
+                };
+                let (mut some, mut all) = (0, 0);
+                for k in 0..3000 {
+                    let uv =
+                        Vec2::new((k % 97) as f32 / 90.0 - 0.03, (k % 89) as f32 / 84.0 - 0.03);
+                    let z = (k % 101) as f32 / 100.0;
+                    let a = s.sample_compare(&t, uv, z);
+                    assert_eq!(
+                        a,
+                        s.sample_compare(&tex, uv, z),
+                        "{wrap:?} {filter:?} {uv} {z}"
+                    );
+                    some += (a > 0.0) as u32;
+                    all += (a == 1.0) as u32;
+                }
+                assert!(some > 100 && all < 2900, "{some} {all}");
+            }
+        }
+    }
 
     #[test]
     fn tiled_index_is_a_bijection() {

@@ -473,6 +473,13 @@ impl TexelSource for DepthStencilTarget {
     fn fetch(&self, _: u32, x: u32, y: u32) -> Vec4 {
         Vec4::splat(self.depth_clamped(x as i32, y as i32))
     }
+    /// The four depths of a footprint: coordinates clamped once per row and column, the
+    /// four keys dequantized together.
+    #[inline(always)]
+    fn fetch_footprint(&self, _: u32, xs: [u32; 2], ys: [u32; 2], _: u32) -> [Vec4; 4] {
+        let d = self.depth_footprint(xs, ys);
+        [d[0], d[1], d[2], d[3]].map(Vec4::splat)
+    }
 }
 
 #[cfg(test)]

@@ -5,6 +5,7 @@ use protok::{
     VertexIds, VertexOutput, VertexShader,
 };
 use std::marker::PhantomData;
+use wide::f32x4;
 
 /// Vertex with a clip-space (or object-space) position, a colour and a texture coordinate.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -349,9 +350,10 @@ impl<S: TexelSource, V: PhongInput> FragmentShader for PhongFs<'_, S, V> {
     }
 
     /// The whole quad at once, as a shader compiler runs it: the vector arithmetic on the
-    /// four lanes side by side (structure of arrays, one SIMD operation per step) and the
-    /// texture's λ once for the quad. Each lane performs the same IEEE operations in the same
-    /// order as [`Self::shade`], so the colours are the same bit for bit.
+    /// four lanes side by side (structure of arrays in `wide::f32x4`, one SSE operation per
+    /// step) and the texture's λ once for the quad. Each lane performs the same IEEE
+    /// operations in the same order as [`Self::shade`] (`max` keeps `f32::max`'s NaN rule),
+    /// so the colours are the same bit for bit.
     #[inline(always)]
     fn shade_quad(&self, quad: &Quad<V>, live: u8) -> [Option<Vec4>; 4] {
         let surface = quad.varyings.map(|v| v.surface());
@@ -359,133 +361,73 @@ impl<S: TexelSource, V: PhongInput> FragmentShader for PhongFs<'_, S, V> {
         let view = (V3x4::splat(self.eye) - V3x4::of(surface.map(|s| s.0))).normalize();
         let l = V3x4::splat(self.light_dir);
         let h = (l + view).normalize();
-        let zero = F4::splat(0.0);
+        let zero = f32x4::ZERO;
         let ndl = n.dot(l).max(zero);
         let mut spec = n.dot(h).max(zero);
         for _ in 0..5 {
             spec = spec * spec;
         }
-        let spec = F4::select(ndl.gt(zero), spec, zero);
-        let mut lit = F4::splat(1.0);
+        let spec = ndl.simd_gt(zero).select(spec, zero);
+        let mut lit = [1.0; 4];
         if self.shadow.is_some() {
             for (k, v) in quad.varyings.iter().enumerate() {
                 if live & (1 << k) != 0 {
-                    lit.0[k] = self.lit(v.light_pos());
+                    lit[k] = self.lit(v.light_pos());
                 }
             }
         }
+        let lit = f32x4::new(lit);
         let albedo =
             Fragment::new(quad, 0).texture_quad(&self.sampler, self.albedo, |v| v.surface().2);
         // albedo * (ambient + lit * ndl * 1) + lit * spec * 0.5, per channel.
-        let diffuse = F4::splat(0.1) + lit * ndl * F4::splat(1.0);
-        let specular = lit * spec * F4::splat(0.5);
-        let channel = |c: usize| F4(albedo.map(|a| a[c])) * diffuse + specular;
+        let diffuse = f32x4::splat(0.1) + lit * ndl * f32x4::ONE;
+        let specular = lit * spec * f32x4::HALF;
+        let channel = |c: usize| (f32x4::new(albedo.map(|a| a[c])) * diffuse + specular).to_array();
         let (r, g, b) = (channel(0), channel(1), channel(2));
         let mut out = [None; 4];
         for (k, o) in out.iter_mut().enumerate() {
             if live & (1 << k) != 0 {
-                *o = Some(Vec4::new(r.0[k], g.0[k], b.0[k], 1.0));
+                *o = Some(Vec4::new(r[k], g[k], b[k], 1.0));
             }
         }
         out
     }
 }
 
-/// Four `f32` lanes, one per fragment of a quad. Each operation is written lane by lane over
-/// a fixed array, the shape the compiler turns into one SSE instruction.
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct F4([f32; 4]);
-
-impl F4 {
-    #[inline(always)]
-    fn splat(v: f32) -> Self {
-        F4([v; 4])
-    }
-    #[inline(always)]
-    fn zip(self, o: Self, f: impl Fn(f32, f32) -> f32) -> Self {
-        let mut r = [0.0; 4];
-        for (k, r) in r.iter_mut().enumerate() {
-            *r = f(self.0[k], o.0[k]);
-        }
-        F4(r)
-    }
-    /// Lane-wise `f32::max`.
-    #[inline(always)]
-    fn max(self, o: Self) -> Self {
-        self.zip(o, f32::max)
-    }
-    #[inline(always)]
-    fn sqrt(self) -> Self {
-        self.zip(self, |a, _| a.sqrt())
-    }
-    /// 1.0 where `self > o`, else 0.0 (a mask for [`F4::select`]).
-    #[inline(always)]
-    fn gt(self, o: Self) -> Self {
-        self.zip(o, |a, b| if a > b { 1.0 } else { 0.0 })
-    }
-    /// `a` in the lanes where `mask` is 1.0, `b` elsewhere.
-    #[inline(always)]
-    fn select(mask: Self, a: Self, b: Self) -> Self {
-        let mut r = b.0;
-        for (k, r) in r.iter_mut().enumerate() {
-            if mask.0[k] != 0.0 {
-                *r = a.0[k];
-            }
-        }
-        F4(r)
-    }
-}
-
-macro_rules! f4_op {
-    ($tr:ident, $f:ident, $op:tt) => {
-        impl std::ops::$tr for F4 {
-            type Output = F4;
-            #[inline(always)]
-            fn $f(self, o: F4) -> F4 {
-                self.zip(o, |a, b| a $op b)
-            }
-        }
-    };
-}
-f4_op!(Add, add, +);
-f4_op!(Sub, sub, -);
-f4_op!(Mul, mul, *);
-f4_op!(Div, div, /);
-
-/// A `Vec3` per lane, stored by component ([`F4`] each).
+/// A `Vec3` per lane of a quad, stored by component.
 #[derive(Clone, Copy, Debug)]
 struct V3x4 {
-    x: F4,
-    y: F4,
-    z: F4,
+    x: f32x4,
+    y: f32x4,
+    z: f32x4,
 }
 
 impl V3x4 {
     #[inline(always)]
     fn of(v: [Vec3; 4]) -> Self {
         V3x4 {
-            x: F4(v.map(|v| v.x)),
-            y: F4(v.map(|v| v.y)),
-            z: F4(v.map(|v| v.z)),
+            x: f32x4::new(v.map(|v| v.x)),
+            y: f32x4::new(v.map(|v| v.y)),
+            z: f32x4::new(v.map(|v| v.z)),
         }
     }
     #[inline(always)]
     fn splat(v: Vec3) -> Self {
         V3x4 {
-            x: F4::splat(v.x),
-            y: F4::splat(v.y),
-            z: F4::splat(v.z),
+            x: f32x4::splat(v.x),
+            y: f32x4::splat(v.y),
+            z: f32x4::splat(v.z),
         }
     }
     /// `Vec3::dot`: `(x*x') + (y*y') + (z*z')`.
     #[inline(always)]
-    fn dot(self, o: Self) -> F4 {
+    fn dot(self, o: Self) -> f32x4 {
         self.x * o.x + self.y * o.y + self.z * o.z
     }
     /// `Vec3::normalize`: times `1 / sqrt(dot(v, v))`.
     #[inline(always)]
     fn normalize(self) -> Self {
-        let r = F4::splat(1.0) / self.dot(self).sqrt();
+        let r = f32x4::ONE / self.dot(self).sqrt();
         V3x4 {
             x: self.x * r,
             y: self.y * r,

@@ -408,7 +408,8 @@ impl Sampler {
     /// let texels = (0..8 * 8 * 4).map(|i| (i * 29 % 253) as u8).collect();
     /// let mut tex = Texture::new(8, 8, ColorFormat::Rgba8Unorm, texels).unwrap();
     /// tex.generate_mipmaps();
-    /// let at = [0.1, 0.35, 0.6, 0.93].map(|u| Vec2::new(u, 1.0 - u * 0.7));
+    /// // Inside the texture and past its edges (the wrap mode's taps).
+    /// let at = [-0.2, 0.35, 0.6, 1.3].map(|u| Vec2::new(u, 1.0 - u * 0.7));
     /// for lambda in [-1.0, 0.0, 0.4, 1.5, 2.0, 9.0] {
     ///     let quad = Sampler::TRILINEAR.sample_level_quad(&tex, at, lambda);
     ///     for l in 0..4 {
@@ -425,13 +426,11 @@ impl Sampler {
     ) -> [Vec4; 4] {
         let (level, f, next) = self.pick_levels(lambda, tex);
         // Loops, not `array::map` closures, so that the filtering inlines into the caller.
-        let mut out = [Vec4::ZERO; 4];
-        for (o, &p) in out.iter_mut().zip(&at) {
-            *o = self.filter_2d(tex, level, p, 0, f);
-        }
+        let mut out = self.filter_quad(tex, level, at, f);
         if let Some((d, t)) = next {
-            for (a, &p) in out.iter_mut().zip(&at) {
-                *a = *a + (self.filter_2d(tex, d, p, 0, f) - *a) * t;
+            let second = self.filter_quad(tex, d, at, f);
+            for (a, s) in out.iter_mut().zip(second) {
+                *a = *a + (s - *a) * t;
             }
         }
         out
@@ -467,29 +466,84 @@ impl Sampler {
                 let (u, v) = (u - 0.5, v - 0.5);
                 let (i0, j0) = (floor_i32(u), floor_i32(v));
                 let (a, b) = (fract(u), fract(v));
-                let [t00, t10, t01, t11] = match (
-                    self.wrap_u.texel(i0, w),
-                    self.wrap_u.texel(i0 + 1, w),
-                    self.wrap_v.texel(j0, h),
-                    self.wrap_v.texel(j0 + 1, h),
-                ) {
-                    (Some(x0), Some(x1), Some(y0), Some(y1)) => {
-                        tex.fetch_footprint(level, [x0, x1], [y0, y1], layer)
-                    }
-                    // Some tap reads the border.
-                    _ => [
-                        texel(i0, j0),
-                        texel(i0 + 1, j0),
-                        texel(i0, j0 + 1),
-                        texel(i0 + 1, j0 + 1),
-                    ],
-                };
-                // Two lerps along u, then one along v.
-                let top = t00 + (t10 - t00) * a;
-                let bottom = t01 + (t11 - t01) * a;
-                top + (bottom - top) * b
+                bilinear_mix(self.bilinear_taps(tex, level, i0, j0, layer), a, b)
             }
         }
+    }
+
+    /// The 2x2 texels from (i0, j0) to (i0 + 1, j0 + 1) of a level: one footprint fetch
+    /// where every tap is a texel, the border colour for taps outside.
+    #[inline(always)]
+    fn bilinear_taps(
+        &self,
+        tex: &impl TexelSource,
+        level: u32,
+        i0: i32,
+        j0: i32,
+        layer: u32,
+    ) -> [Vec4; 4] {
+        let (w, h) = tex.level_size(level);
+        match (
+            self.wrap_u.texel(i0, w),
+            self.wrap_u.texel(i0 + 1, w),
+            self.wrap_v.texel(j0, h),
+            self.wrap_v.texel(j0 + 1, h),
+        ) {
+            (Some(x0), Some(x1), Some(y0), Some(y1)) => {
+                tex.fetch_footprint(level, [x0, x1], [y0, y1], layer)
+            }
+            // Some tap reads the border.
+            _ => {
+                let texel =
+                    |i: i32, j: i32| match (self.wrap_u.texel(i, w), self.wrap_v.texel(j, h)) {
+                        (Some(x), Some(y)) => tex.fetch_layer(level, x, y, layer),
+                        _ => self.border,
+                    };
+                [
+                    texel(i0, j0),
+                    texel(i0 + 1, j0),
+                    texel(i0, j0 + 1),
+                    texel(i0 + 1, j0 + 1),
+                ]
+            }
+        }
+    }
+
+    /// [`filter_2d`](Self::filter_2d) of layer 0 at four points: for bilinear filtering the
+    /// coordinate arithmetic (scale, half-texel offset, floor, fraction) runs lane-wise over
+    /// the four points, where it vectorises, then each point's taps are fetched and mixed.
+    /// The same operations per point as `filter_2d`.
+    #[inline(always)]
+    fn filter_quad(
+        &self,
+        tex: &impl TexelSource,
+        level: u32,
+        at: [Vec2; 4],
+        f: Filter,
+    ) -> [Vec4; 4] {
+        let mut out = [Vec4::ZERO; 4];
+        if f != Filter::Linear {
+            for (o, &p) in out.iter_mut().zip(&at) {
+                *o = self.filter_2d(tex, level, p, 0, f);
+            }
+            return out;
+        }
+        let (w, h) = tex.level_size(level);
+        let (wf, hf) = (w as f32, h as f32);
+        let (mut i0, mut j0) = ([0i32; 4], [0i32; 4]);
+        let (mut a, mut b) = ([0.0f32; 4], [0.0f32; 4]);
+        for l in 0..4 {
+            let u = at[l].x * wf - 0.5;
+            let v = at[l].y * hf - 0.5;
+            i0[l] = floor_i32(u);
+            j0[l] = floor_i32(v);
+            a[l] = u - i0[l] as f32;
+            b[l] = v - j0[l] as f32;
+        }
+        for (l, o) in out.iter_mut().enumerate() {
+            *o = bilinear_mix(self.bilinear_taps(tex, level, i0[l], j0[l], 0), a[l], b[l]);
+        }
+        out
     }
 
     /// 3D filtering within one level: nearest slice, or the lerp of the two nearest slices.
@@ -669,6 +723,15 @@ pub fn cube_direction(face: u32, s: f32, t: f32) -> Vec3 {
         4 => Vec3::new(s, -t, 1.0),
         _ => Vec3::new(-s, -t, -1.0),
     }
+}
+
+/// Two lerps along u (rows j0 and j0 + 1) by `a`, then one along v by `b`, of the taps
+/// (i0, j0), (i0 + 1, j0), (i0, j0 + 1), (i0 + 1, j0 + 1).
+#[inline(always)]
+fn bilinear_mix([t00, t10, t01, t11]: [Vec4; 4], a: f32, b: f32) -> Vec4 {
+    let top = t00 + (t10 - t00) * a;
+    let bottom = t01 + (t11 - t01) * a;
+    top + (bottom - top) * b
 }
 
 /// `floor` to i32, saturating (NaN maps to 0). Written out because `f32::floor` is a libm

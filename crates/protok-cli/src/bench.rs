@@ -5,15 +5,15 @@
 //! llvmpipe's: clip z in [-w, w] (window z = 0.5 z_ndc + 0.5), an RGBA8 colour target and a
 //! 24-bit depth buffer, front faces counter-clockwise.
 use crate::programs::{
-    bench_checker, to_f32, ColorTimesTexture, ColorVertex, MeshVertex, PassThrough, PhongFs,
-    PhongVs, PositionVs, ShadowedPhongVs, ShadowedVaryings,
+    bench_checker, shadow_compare_sampler, to_f32, ColorTimesTexture, ColorVertex, MeshVertex,
+    PassThrough, PhongFs, PhongVs, PositionVs, ShadowedPhongVs, ShadowedVaryings,
 };
 use protok::glam::{DMat4, DVec3, Mat4, Vec2, Vec3, Vec4};
 use protok::{
-    BlendState, ClipDepth, ColorFormat, ColorTarget, CompareFunction, CullMode, DepthFormat,
-    DepthOnly, DepthStencilState, DepthStencilTarget, Device, Draw, FillRule, Filter, Fragment,
-    FragmentShader, Indices, Pipeline, RenderTargets, Sampler, Texture, Varyings, VertexIds,
-    VertexOutput, VertexShader, Wrap,
+    BlendState, ClipDepth, ColorFormat, ColorTarget, CullMode, DepthFormat, DepthOnly,
+    DepthStencilState, DepthStencilTarget, Device, Draw, FillRule, Fragment, FragmentShader,
+    Indices, Pipeline, RenderTargets, Sampler, Texture, Varyings, VertexIds, VertexOutput,
+    VertexShader,
 };
 use std::marker::PhantomData;
 use std::time::Instant;
@@ -544,14 +544,7 @@ pub fn run(name: &str, device: &Device, opts: &BenchOptions) -> Result<BenchResu
             p1.depth_stencil = DepthStencilState::LESS_WRITE;
             p1.raster.cull = CullMode::Back;
             let p2 = p1;
-            let compare = Sampler {
-                min_filter: Filter::Linear,
-                mag_filter: Filter::Linear,
-                wrap_u: Wrap::ClampToEdge,
-                wrap_v: Wrap::ClampToEdge,
-                compare: Some(CompareFunction::LessEqual),
-                ..Sampler::default()
-            };
+            let compare = shadow_compare_sampler();
             let depth_fs = DepthOnly::default();
             let (t, ps) = time_frames(opts, || {
                 let t0 = Instant::now();

@@ -290,6 +290,19 @@ impl VertexShader for PositionVs {
     }
 }
 
+/// The shadow workload's comparison sampler: `LEQUAL`, bilinear (the hardware 2x2 PCF),
+/// clamped to the edge.
+pub fn shadow_compare_sampler() -> Sampler {
+    Sampler {
+        min_filter: Filter::Linear,
+        mag_filter: Filter::Linear,
+        wrap_u: Wrap::ClampToEdge,
+        wrap_v: Wrap::ClampToEdge,
+        compare: Some(CompareFunction::LessEqual),
+        ..Sampler::default()
+    }
+}
+
 /// Blinn-Phong with one directional light, a texture for albedo and an optional shadow map
 /// (the shadow workload; used with [`ShadowedVaryings`]).
 pub struct PhongFs<'a, S: TexelSource, V = PhongVaryings> {
@@ -463,7 +476,7 @@ impl std::ops::Sub for V3x4 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use protok::{CompareFunction, DepthFormat, DepthStencilTarget, Filter, Wrap};
+    use protok::{DepthFormat, DepthStencilTarget};
 
     /// A quad of shadowed varyings whose values follow a small pseudo-random walk.
     fn quad(seed: u32) -> Quad<ShadowedVaryings> {
@@ -513,14 +526,7 @@ mod tests {
         let tex = bench_checker();
         let mut map = DepthStencilTarget::new(64, 64, DepthFormat::D24UnormS8Uint).unwrap();
         map.clear_depth(0.5);
-        let compare = Sampler {
-            min_filter: Filter::Linear,
-            mag_filter: Filter::Linear,
-            wrap_u: Wrap::ClampToEdge,
-            wrap_v: Wrap::ClampToEdge,
-            compare: Some(CompareFunction::LessEqual),
-            ..Sampler::default()
-        };
+        let compare = shadow_compare_sampler();
         for shadow in [None, Some((&map, compare, 0.002))] {
             let fs = PhongFs {
                 albedo: &tex,

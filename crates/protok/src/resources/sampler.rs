@@ -637,24 +637,8 @@ impl Sampler {
                 let (u, v) = (u - 0.5, v - 0.5);
                 let (i0, j0) = (floor_i32(u), floor_i32(v));
                 let (a, b) = (fract(u), fract(v));
-                // The 2x2 stored depths: one footprint fetch where every tap is a texel.
-                let d = match (
-                    self.wrap_u.texel(i0, w),
-                    self.wrap_u.texel(i0 + 1, w),
-                    self.wrap_v.texel(j0, h),
-                    self.wrap_v.texel(j0 + 1, h),
-                ) {
-                    (Some(x0), Some(x1), Some(y0), Some(y1)) => {
-                        let [t00, t10, t01, t11] = tex.fetch_footprint(0, [x0, x1], [y0, y1], 0);
-                        [t00.x, t10.x, t01.x, t11.x]
-                    }
-                    _ => [
-                        self.texel(tex, 0, i0, j0, w, h).x,
-                        self.texel(tex, 0, i0 + 1, j0, w, h).x,
-                        self.texel(tex, 0, i0, j0 + 1, w, h).x,
-                        self.texel(tex, 0, i0 + 1, j0 + 1, w, h).x,
-                    ],
-                };
+                // The 2x2 stored depths (one footprint fetch where every tap is a texel).
+                let d = self.bilinear_taps(tex, 0, i0, j0, 0).map(|t| t.x);
                 let top = pass(d[0]) * (1.0 - a) + pass(d[1]) * a;
                 let bottom = pass(d[2]) * (1.0 - a) + pass(d[3]) * a;
                 top * (1.0 - b) + bottom * b

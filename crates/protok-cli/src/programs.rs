@@ -1,8 +1,8 @@
 //! Shader programs and assets shared by the benchmarks and trace replay.
 use protok::glam::{DMat4, Mat4, Vec2, Vec3, Vec4};
 use protok::{
-    ColorFormat, Fragment, FragmentShader, MipLevel, Quad, Sampler, TexelSource, Texture, Varyings,
-    VertexIds, VertexOutput, VertexShader,
+    ColorFormat, CompareFunction, Filter, Fragment, FragmentShader, MipLevel, Quad, Sampler,
+    TexelSource, Texture, Varyings, VertexIds, VertexOutput, VertexShader, Wrap,
 };
 use std::marker::PhantomData;
 use wide::f32x4;

@@ -8,9 +8,24 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 // Frames allocate and free large buffers (vertex caches, bins); mimalloc keeps the pages
-// mapped between draws instead of returning them to the system and faulting them in again.
+// mapped between draws instead of returning them to the system and faulting them in again
+// (with `keep_freed_pages`).
 #[global_allocator]
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
+/// Tells mimalloc never to purge freed memory. By default it gives freed pages back to the
+/// system 10 ms after they were freed, which is sooner than the next frame: every draw then
+/// faulted its vertex caches and primitive bins in again, and the kernel zeroed them (perf:
+/// `clear_page_erms` 16% of `bench tris` at 2 threads, about 240 faults a frame; none with
+/// this). The price is that the process keeps its peak footprint until it exits.
+fn keep_freed_pages() {
+    // `mi_option_purge_delay` of mimalloc.h's `mi_option_e` (libmimalloc-sys names no
+    // constant for it; `mi_option_use_numa_nodes`, which it names, is the next one).
+    const PURGE_DELAY: libmimalloc_sys::mi_option_t = libmimalloc_sys::mi_option_use_numa_nodes - 1;
+    // SAFETY: sets one of mimalloc's option values (a plain integer store); it takes no
+    // pointers and may be called at any time.
+    unsafe { libmimalloc_sys::mi_option_set(PURGE_DELAY, -1) };
+}
 
 #[derive(Parser)]
 #[command(
@@ -201,6 +216,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    keep_freed_pages();
     let cli = Cli::parse();
     // A bug must still end in one line on stderr and status 1, not a panic trace. The hook
     // only records the panic: the loaders turn panics of the crates they call into errors

@@ -422,7 +422,10 @@ impl Device {
             }
         }
         self.check_limits(draw)?;
-        let asm = assemble(draw, pipeline.topology, pipeline.primitive_restart)?;
+        // On the device's pool: a large indexed list is assembled in parallel chunks.
+        let asm = self
+            .pool
+            .install(|| assemble(draw, pipeline.topology, pipeline.primitive_restart))?;
         let mut stats = DrawStats::default();
         if asm.is_empty() || draw.instance_count == 0 {
             return Ok(stats);

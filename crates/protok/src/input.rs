@@ -39,8 +39,8 @@ impl Indices<'_> {
     }
     fn restart_value(&self) -> u32 {
         match self {
-            Indices::U16(_) => 0xFFFF,
-            Indices::U32(_) => 0xFFFF_FFFF,
+            Indices::U16(_) => u16::RESTART,
+            Indices::U32(_) => u32::RESTART,
         }
     }
 }
@@ -216,6 +216,29 @@ pub fn assemble<V>(draw: &Draw<V>, topology: Topology, restart: bool) -> Result<
                     len: ix.len(),
                 });
             }
+            if is_list(topology) && count >= PARALLEL_IDS {
+                let par = match ix {
+                    Indices::U16(x) => list_ids(
+                        &x[first..end],
+                        first,
+                        draw.base_vertex,
+                        nverts,
+                        restart,
+                        stride,
+                    ),
+                    Indices::U32(x) => list_ids(
+                        &x[first..end],
+                        first,
+                        draw.base_vertex,
+                        nverts,
+                        restart,
+                        stride,
+                    ),
+                };
+                if let Some(r) = par {
+                    return r;
+                }
+            }
             segment.reserve(count);
             let rv = ix.restart_value();
             for pos in first..end {
@@ -246,6 +269,105 @@ pub fn assemble<V>(draw: &Draw<V>, topology: Topology, restart: bool) -> Result<
         out.min_id = 0;
     }
     Ok(out)
+}
+
+/// Indices from which an indexed list draw is assembled in parallel chunks.
+const PARALLEL_IDS: usize = 1 << 16;
+
+/// Indices per parallel chunk of [`list_ids`].
+const IDS_CHUNK: usize = 1 << 15;
+
+/// The ids of an indexed list draw, `src` being its index range (starting at buffer position
+/// `first`), assembled in parallel chunks (on the calling thread's rayon pool): the same
+/// result as the serial loop of [`assemble`], the same error (the first out-of-range index
+/// in buffer order) included. `None` when `restart` is on and a restart value occurs, which
+/// the serial loop handles.
+fn list_ids<T: Copy + Into<u32> + Sync + RestartValue>(
+    src: &[T],
+    first: usize,
+    base_vertex: i32,
+    nverts: usize,
+    restart: bool,
+    stride: usize,
+) -> Option<Result<Assembled>> {
+    use rayon::prelude::*;
+    // Ids past the last whole primitive are validated but not kept (nor counted in the
+    // id range), as in the serial loop.
+    let keep = src.len() / stride * stride;
+    let mut ids = vec![0u32; src.len()];
+    // Per chunk: the id range of its kept ids, and its first out-of-range position (or a
+    // restart).
+    enum Stop {
+        Bad(usize, u32),
+        Restart,
+    }
+    let parts: Vec<(u32, u32, Option<Stop>)> = ids
+        .par_chunks_mut(IDS_CHUNK)
+        .zip(src.par_chunks(IDS_CHUNK))
+        .enumerate()
+        .map(|(c, (out, raw))| {
+            let (mut lo, mut hi) = (u32::MAX, 0u32);
+            let start = c * IDS_CHUNK;
+            for (k, (o, &r)) in out.iter_mut().zip(raw).enumerate() {
+                let r: u32 = r.into();
+                if restart && r == T::RESTART {
+                    return (lo, hi, Some(Stop::Restart));
+                }
+                let id = r as i64 + base_vertex as i64;
+                if id < 0 || id >= nverts as i64 {
+                    return (lo, hi, Some(Stop::Bad(first + start + k, r)));
+                }
+                *o = id as u32;
+                if start + k < keep {
+                    lo = lo.min(id as u32);
+                    hi = hi.max(id as u32);
+                }
+            }
+            (lo, hi, None)
+        })
+        .collect();
+    let (mut min_id, mut max_id) = (u32::MAX, 0u32);
+    for (lo, hi, stop) in parts {
+        match stop {
+            Some(Stop::Restart) => return None,
+            Some(Stop::Bad(position, raw)) => {
+                return Some(Err(Error::IndexOutOfRange {
+                    index: raw as i64,
+                    position,
+                    base_vertex,
+                    vertex_count: nverts,
+                }))
+            }
+            None => {
+                min_id = min_id.min(lo);
+                max_id = max_id.max(hi);
+            }
+        }
+    }
+    ids.truncate(keep);
+    if ids.is_empty() {
+        min_id = 0;
+    }
+    Some(Ok(Assembled {
+        ids,
+        stride,
+        min_id,
+        max_id,
+    }))
+}
+
+/// The primitive restart value of an index type (all bits set).
+trait RestartValue {
+    /// The value.
+    const RESTART: u32;
+}
+
+impl RestartValue for u16 {
+    const RESTART: u32 = 0xFFFF;
+}
+
+impl RestartValue for u32 {
+    const RESTART: u32 = 0xFFFF_FFFF;
 }
 
 /// Whether a topology's primitives are consecutive, disjoint groups of its vertex stream.
@@ -507,6 +629,100 @@ mod tests {
         )
         .unwrap_err();
         assert!(e.to_string().contains("base vertex -1"), "{e}");
+    }
+
+    /// The ids of an indexed list computed one index at a time, independently of
+    /// `assemble`: base vertex added, the incomplete last primitive dropped.
+    fn expected_ids(idx: &[u32], base: i32, stride: usize) -> Vec<u32> {
+        let n = idx.len() / stride * stride;
+        idx[..n]
+            .iter()
+            .map(|&i| (i as i64 + base as i64) as u32)
+            .collect()
+    }
+
+    #[test]
+    fn large_lists_are_assembled_in_parallel_chunks_with_the_serial_results() {
+        let nverts = 5000;
+        let v = vec![0u8; nverts];
+        // More indices than PARALLEL_IDS, over several chunks, with a partial last triangle.
+        let n = 3 * (PARALLEL_IDS / 3 + 2 * IDS_CHUNK / 3) + 2;
+        let idx: Vec<u32> = (0..n as u32).map(|i| (i * 7919 + 13) % 4990).collect();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(3)
+            .build()
+            .unwrap();
+        for (t, stride) in [(Topology::TriangleList, 3), (Topology::LineList, 2)] {
+            let a = pool
+                .install(|| {
+                    assemble(
+                        &Draw::new(&v).indexed(Indices::U32(&idx)).base_vertex(7),
+                        t,
+                        true,
+                    )
+                })
+                .unwrap();
+            let want = expected_ids(&idx, 7, stride);
+            assert_eq!(a.ids, want);
+            assert_eq!(a.min_id, *want.iter().min().unwrap());
+            assert_eq!(a.max_id, *want.iter().max().unwrap());
+            assert_eq!(a.len(), n / stride);
+        }
+        // 16-bit indices, and a range that starts inside the buffer.
+        let idx16: Vec<u16> = idx.iter().map(|&i| i as u16).collect();
+        let a = pool
+            .install(|| {
+                assemble(
+                    &Draw::new(&v)
+                        .indexed(Indices::U16(&idx16))
+                        .range(5, n as u32 - 5),
+                    Topology::TriangleList,
+                    false,
+                )
+            })
+            .unwrap();
+        assert_eq!(a.ids, expected_ids(&idx[5..n], 0, 3));
+        // The first out-of-range index in buffer order is the one reported, whichever chunk
+        // finishes first; one in the dropped tail is still an error.
+        let mut bad = idx.clone();
+        bad[IDS_CHUNK + 100] = 6000;
+        bad[3 * IDS_CHUNK / 2] = 5000;
+        bad[40] = 9999 + 3;
+        let e = pool
+            .install(|| {
+                assemble(
+                    &Draw::new(&v).indexed(Indices::U32(&bad)),
+                    Topology::TriangleList,
+                    false,
+                )
+            })
+            .unwrap_err();
+        assert!(
+            e.to_string().contains("index 10002 (at position 40 of"),
+            "{e}"
+        );
+        let mut tail = idx.clone();
+        tail[n - 1] = 5000;
+        let e = assemble(
+            &Draw::new(&v).indexed(Indices::U32(&tail)),
+            Topology::TriangleList,
+            false,
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("index 5000"), "{e}");
+        // Restart values: the serial loop splits the list there (each piece keeps only its
+        // whole triangles).
+        let mut rs = idx.clone();
+        rs[IDS_CHUNK + 1] = u32::MAX;
+        let a = assemble(
+            &Draw::new(&v).indexed(Indices::U32(&rs)),
+            Topology::TriangleList,
+            true,
+        )
+        .unwrap();
+        let mut want = expected_ids(&rs[..IDS_CHUNK + 1], 0, 3);
+        want.extend(expected_ids(&rs[IDS_CHUNK + 2..], 0, 3));
+        assert_eq!(a.ids, want);
     }
 
     #[test]

@@ -217,23 +217,16 @@ pub fn assemble<V>(draw: &Draw<V>, topology: Topology, restart: bool) -> Result<
                 });
             }
             if is_list(topology) && count >= PARALLEL_IDS {
+                let list = ListDraw {
+                    first,
+                    base_vertex: draw.base_vertex,
+                    nverts,
+                    restart,
+                    stride,
+                };
                 let par = match ix {
-                    Indices::U16(x) => list_ids(
-                        &x[first..end],
-                        first,
-                        draw.base_vertex,
-                        nverts,
-                        restart,
-                        stride,
-                    ),
-                    Indices::U32(x) => list_ids(
-                        &x[first..end],
-                        first,
-                        draw.base_vertex,
-                        nverts,
-                        restart,
-                        stride,
-                    ),
+                    Indices::U16(x) => list_ids(&x[first..end], &list),
+                    Indices::U32(x) => list_ids(&x[first..end], &list),
                 };
                 if let Some(r) = par {
                     return r;
@@ -277,20 +270,35 @@ const PARALLEL_IDS: usize = 1 << 16;
 /// Indices per parallel chunk of [`list_ids`].
 const IDS_CHUNK: usize = 1 << 15;
 
-/// The ids of an indexed list draw, `src` being its index range (starting at buffer position
-/// `first`), assembled in parallel chunks (on the calling thread's rayon pool): the same
-/// result as the serial loop of [`assemble`], the same error (the first out-of-range index
-/// in buffer order) included. `None` when `restart` is on and a restart value occurs, which
-/// the serial loop handles.
-fn list_ids<T: Copy + Into<u32> + Sync + RestartValue>(
-    src: &[T],
+/// What [`list_ids`] needs of an indexed list draw besides its indices.
+struct ListDraw {
+    /// Buffer position of the first index.
     first: usize,
     base_vertex: i32,
+    /// Vertices bound.
     nverts: usize,
+    /// Primitive restart enabled.
     restart: bool,
+    /// Ids per primitive.
     stride: usize,
+}
+
+/// The ids of an indexed list draw, `src` being its index range, assembled in parallel
+/// chunks (on the calling thread's rayon pool): the same result as the serial loop of
+/// [`assemble`], the same error (the first out-of-range index in buffer order) included.
+/// `None` when restart is on and a restart value occurs, which the serial loop handles.
+fn list_ids<T: Copy + Into<u32> + Sync + RestartValue>(
+    src: &[T],
+    draw: &ListDraw,
 ) -> Option<Result<Assembled>> {
     use rayon::prelude::*;
+    let &ListDraw {
+        first,
+        base_vertex,
+        nverts,
+        restart,
+        stride,
+    } = draw;
     // Ids past the last whole primitive are validated but not kept (nor counted in the
     // id range), as in the serial loop.
     let keep = src.len() / stride * stride;

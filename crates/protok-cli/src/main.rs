@@ -15,9 +15,9 @@ static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 /// Tells mimalloc never to purge freed memory. By default it gives freed pages back to the
 /// system 10 ms after they were freed, which is sooner than the next frame: every draw then
-/// faulted its vertex caches and primitive bins in again, and the kernel zeroed them (perf:
-/// `clear_page_erms` 16% of `bench tris` at 2 threads, about 240 faults a frame; none with
-/// this). The price is that the process keeps its peak footprint until it exits.
+/// faulted its vertex caches and primitive bins in again, and the kernel zeroed them (about
+/// 240 page faults a frame of `bench tris`; with this, only the set-up faults remain). The
+/// price is that the process keeps its peak footprint until it exits.
 fn keep_freed_pages() {
     // `mi_option_purge_delay` of mimalloc.h's `mi_option_e` (libmimalloc-sys names no
     // constant for it; `mi_option_use_numa_nodes`, which it names, is the next one).

@@ -299,33 +299,30 @@ fn list_ids<T: Copy + Into<u32> + Sync + RestartValue>(
         restart,
         stride,
     } = draw;
+    let id_of = |r: T| r.into() as i64 + base_vertex as i64;
     // Ids past the last whole primitive are validated but not kept (nor counted in the
     // id range), as in the serial loop.
     let keep = src.len() / stride * stride;
-    let mut ids = vec![0u32; src.len()];
-    // Per chunk: the id range of its kept ids, and its first out-of-range position (or a
-    // restart).
+    // First every index is checked, chunk by chunk: the id range of the chunk's kept ids,
+    // and its first out-of-range position (or a restart).
     enum Stop {
         Bad(usize, u32),
         Restart,
     }
-    let parts: Vec<(u32, u32, Option<Stop>)> = ids
-        .par_chunks_mut(IDS_CHUNK)
-        .zip(src.par_chunks(IDS_CHUNK))
+    let parts: Vec<(u32, u32, Option<Stop>)> = src
+        .par_chunks(IDS_CHUNK)
         .enumerate()
-        .map(|(c, (out, raw))| {
+        .map(|(c, raw)| {
             let (mut lo, mut hi) = (u32::MAX, 0u32);
             let start = c * IDS_CHUNK;
-            for (k, (o, &r)) in out.iter_mut().zip(raw).enumerate() {
-                let r: u32 = r.into();
-                if restart && r == T::RESTART {
+            for (k, &r) in raw.iter().enumerate() {
+                if restart && r.into() == T::RESTART {
                     return (lo, hi, Some(Stop::Restart));
                 }
-                let id = r as i64 + base_vertex as i64;
+                let id = id_of(r);
                 if id < 0 || id >= nverts as i64 {
-                    return (lo, hi, Some(Stop::Bad(first + start + k, r)));
+                    return (lo, hi, Some(Stop::Bad(first + start + k, r.into())));
                 }
-                *o = id as u32;
                 if start + k < keep {
                     lo = lo.min(id as u32);
                     hi = hi.max(id as u32);
@@ -352,10 +349,14 @@ fn list_ids<T: Copy + Into<u32> + Sync + RestartValue>(
             }
         }
     }
-    ids.truncate(keep);
-    if ids.is_empty() {
-        min_id = 0;
-    }
+    // Then the kept ids, written in parallel straight into the new vector (no zero fill on
+    // the calling thread first). `keep` is at least PARALLEL_IDS - 2, so the range is set.
+    let mut ids = Vec::new();
+    src[..keep]
+        .par_iter()
+        .with_min_len(IDS_CHUNK)
+        .map(|&r| id_of(r) as u32)
+        .collect_into_vec(&mut ids);
     Some(Ok(Assembled {
         ids,
         stride,
@@ -660,35 +661,26 @@ mod tests {
             .num_threads(3)
             .build()
             .unwrap();
+        // `assemble` on three threads.
+        let run = |draw: Draw<u8>, t: Topology, restart: bool| {
+            pool.install(|| assemble(&draw, t, restart))
+        };
         for (t, stride) in [(Topology::TriangleList, 3), (Topology::LineList, 2)] {
-            let a = pool
-                .install(|| {
-                    assemble(
-                        &Draw::new(&v).indexed(Indices::U32(&idx)).base_vertex(7),
-                        t,
-                        true,
-                    )
-                })
-                .unwrap();
+            let draw = Draw::new(&v).indexed(Indices::U32(&idx)).base_vertex(7);
+            let a = run(draw, t, true).unwrap();
             let want = expected_ids(&idx, 7, stride);
             assert_eq!(a.ids, want);
             assert_eq!(a.min_id, *want.iter().min().unwrap());
             assert_eq!(a.max_id, *want.iter().max().unwrap());
             assert_eq!(a.len(), n / stride);
         }
+        let list = Topology::TriangleList;
         // 16-bit indices, and a range that starts inside the buffer.
         let idx16: Vec<u16> = idx.iter().map(|&i| i as u16).collect();
-        let a = pool
-            .install(|| {
-                assemble(
-                    &Draw::new(&v)
-                        .indexed(Indices::U16(&idx16))
-                        .range(5, n as u32 - 5),
-                    Topology::TriangleList,
-                    false,
-                )
-            })
-            .unwrap();
+        let draw = Draw::new(&v)
+            .indexed(Indices::U16(&idx16))
+            .range(5, n as u32 - 5);
+        let a = run(draw, list, false).unwrap();
         assert_eq!(a.ids, expected_ids(&idx[5..n], 0, 3));
         // The first out-of-range index in buffer order is the one reported, whichever chunk
         // finishes first; one in the dropped tail is still an error.
@@ -696,38 +688,20 @@ mod tests {
         bad[IDS_CHUNK + 100] = 6000;
         bad[3 * IDS_CHUNK / 2] = 5000;
         bad[40] = 9999 + 3;
-        let e = pool
-            .install(|| {
-                assemble(
-                    &Draw::new(&v).indexed(Indices::U32(&bad)),
-                    Topology::TriangleList,
-                    false,
-                )
-            })
-            .unwrap_err();
+        let e = run(Draw::new(&v).indexed(Indices::U32(&bad)), list, false).unwrap_err();
         assert!(
             e.to_string().contains("index 10002 (at position 40 of"),
             "{e}"
         );
         let mut tail = idx.clone();
         tail[n - 1] = 5000;
-        let e = assemble(
-            &Draw::new(&v).indexed(Indices::U32(&tail)),
-            Topology::TriangleList,
-            false,
-        )
-        .unwrap_err();
+        let e = run(Draw::new(&v).indexed(Indices::U32(&tail)), list, false).unwrap_err();
         assert!(e.to_string().contains("index 5000"), "{e}");
         // Restart values: the serial loop splits the list there (each piece keeps only its
         // whole triangles).
         let mut rs = idx.clone();
         rs[IDS_CHUNK + 1] = u32::MAX;
-        let a = assemble(
-            &Draw::new(&v).indexed(Indices::U32(&rs)),
-            Topology::TriangleList,
-            true,
-        )
-        .unwrap();
+        let a = run(Draw::new(&v).indexed(Indices::U32(&rs)), list, true).unwrap();
         let mut want = expected_ids(&rs[..IDS_CHUNK + 1], 0, 3);
         want.extend(expected_ids(&rs[IDS_CHUNK + 2..], 0, 3));
         assert_eq!(a.ids, want);

@@ -456,12 +456,8 @@ impl Sampler {
         let (w, h) = tex.level_size(level);
         let u = uv.x * w as f32;
         let v = uv.y * h as f32;
-        let texel = |i: i32, j: i32| match (self.wrap_u.texel(i, w), self.wrap_v.texel(j, h)) {
-            (Some(x), Some(y)) => tex.fetch_layer(level, x, y, layer),
-            _ => self.border,
-        };
         match f {
-            Filter::Nearest => texel(floor_i32(u), floor_i32(v)),
+            Filter::Nearest => self.texel(tex, level, floor_i32(u), floor_i32(v), layer, (w, h)),
             Filter::Linear => {
                 let (u, v) = (u - 0.5, v - 0.5);
                 let (i0, j0) = (floor_i32(u), floor_i32(v));
@@ -493,19 +489,12 @@ impl Sampler {
                 tex.fetch_footprint(level, [x0, x1], [y0, y1], layer)
             }
             // Some tap reads the border.
-            _ => {
-                let texel =
-                    |i: i32, j: i32| match (self.wrap_u.texel(i, w), self.wrap_v.texel(j, h)) {
-                        (Some(x), Some(y)) => tex.fetch_layer(level, x, y, layer),
-                        _ => self.border,
-                    };
-                [
-                    texel(i0, j0),
-                    texel(i0 + 1, j0),
-                    texel(i0, j0 + 1),
-                    texel(i0 + 1, j0 + 1),
-                ]
-            }
+            _ => [
+                self.texel(tex, level, i0, j0, layer, (w, h)),
+                self.texel(tex, level, i0 + 1, j0, layer, (w, h)),
+                self.texel(tex, level, i0, j0 + 1, layer, (w, h)),
+                self.texel(tex, level, i0 + 1, j0 + 1, layer, (w, h)),
+            ],
         }
     }
 
@@ -611,10 +600,20 @@ impl Sampler {
         }
     }
 
+    /// The texel (i, j) of a layer of a level of size `(w, h)` through the wrap modes: the
+    /// border colour where they leave the level.
     #[inline(always)]
-    fn texel(&self, tex: &impl TexelSource, level: u32, i: i32, j: i32, w: u32, h: u32) -> Vec4 {
+    fn texel(
+        &self,
+        tex: &impl TexelSource,
+        level: u32,
+        i: i32,
+        j: i32,
+        layer: u32,
+        (w, h): (u32, u32),
+    ) -> Vec4 {
         match (self.wrap_u.texel(i, w), self.wrap_v.texel(j, h)) {
-            (Some(x), Some(y)) => tex.fetch(level, x, y),
+            (Some(x), Some(y)) => tex.fetch_layer(level, x, y, layer),
             _ => self.border,
         }
     }
@@ -632,7 +631,7 @@ impl Sampler {
         let u = uv.x * w as f32;
         let v = uv.y * h as f32;
         match self.mag_filter {
-            Filter::Nearest => pass(self.texel(tex, 0, floor_i32(u), floor_i32(v), w, h).x),
+            Filter::Nearest => pass(self.texel(tex, 0, floor_i32(u), floor_i32(v), 0, (w, h)).x),
             Filter::Linear => {
                 let (u, v) = (u - 0.5, v - 0.5);
                 let (i0, j0) = (floor_i32(u), floor_i32(v));

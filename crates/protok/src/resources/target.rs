@@ -409,9 +409,9 @@ impl DepthStencilTarget {
         let (w, h) = (self.width(), self.height());
         let [x0, x1] = xs.map(|x| x.min(w - 1));
         let [y0, y1] = ys.map(|y| y.min(h - 1));
-        let keys = [(x0, y0), (x1, y0), (x0, y1), (x1, y1)];
+        let at = [(x0, y0), (x1, y0), (x0, y1), (x1, y1)];
         let mut out = [0.0; 4];
-        for (o, (x, y)) in out.iter_mut().zip(keys) {
+        for (o, (x, y)) in out.iter_mut().zip(at) {
             *o = self.format.dequantize(self.depth[self.grid.index(x, y)]);
         }
         out

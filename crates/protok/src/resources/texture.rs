@@ -478,7 +478,7 @@ impl TexelSource for DepthStencilTarget {
     #[inline(always)]
     fn fetch_footprint(&self, _: u32, xs: [u32; 2], ys: [u32; 2], _: u32) -> [Vec4; 4] {
         let d = self.depth_footprint(xs, ys);
-        [d[0], d[1], d[2], d[3]].map(Vec4::splat)
+        d.map(Vec4::splat)
     }
 }
 

@@ -580,8 +580,14 @@ impl Device {
                                     let [a, b, c] = v;
                                     if a.outcode | b.outcode | c.outcode == 0 {
                                         // Trivially inside every plane: no clipping, and the
-                                        // window vertices in a fixed array.
-                                        let w = [a, b, c].map(|c| setup.to_window(c));
+                                        // window vertices in a fixed array (written out:
+                                        // through `array::map` the three conversions were
+                                        // an out-of-line closure call each, ~20% of tris).
+                                        let w = [
+                                            setup.to_window(a),
+                                            setup.to_window(b),
+                                            setup.to_window(c),
+                                        ];
                                         setup.polygon(&w, prim_id, &mut prims);
                                     } else {
                                         planes.clip_triangle([a, b, c], &mut poly);

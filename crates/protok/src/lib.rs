@@ -88,6 +88,14 @@ pub mod stream;
 pub mod varyings;
 mod vertex;
 
+/// `[f(a[0]), f(a[1]), f(a[2]), f(a[3])]`, written out. The per-pixel paths use it instead
+/// of `array::map`, which the compiler left there as an out-of-line closure call per element
+/// (perf of phong_tex: `try_map` of the texel footprint fetch, ~5% of the frame).
+#[inline(always)]
+pub(crate) fn map4<T: Copy, U>(a: [T; 4], mut f: impl FnMut(T) -> U) -> [U; 4] {
+    [f(a[0]), f(a[1]), f(a[2]), f(a[3])]
+}
+
 pub use glam;
 pub use protok_derive::Varyings;
 

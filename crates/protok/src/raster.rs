@@ -254,9 +254,7 @@ fn prepare<V, const M: u8>(be: &BackEnd, prim: &RasterPrim<V>, e_ab0: i64, e_ca0
     }
     let mut keys = [0u32; 4];
     if let (true, Some(dc)) = (M & DEPTH != 0, &be.depth) {
-        for (k, &z) in keys.iter_mut().zip(&depth) {
-            *k = dc.format.quantize(z);
-        }
+        keys = dc.format.quantize_many(&depth);
     }
     QuadPrep { lin, depth, keys }
 }
@@ -423,10 +421,7 @@ fn shade_block<FS: FragmentShader, const M: u8>(
     }
     let mut keys = [0u32; BLOCK_PIXELS];
     if let (true, Some(dc)) = (M & DEPTH != 0, &be.depth) {
-        let f = dc.format;
-        for p in 0..BLOCK_PIXELS {
-            keys[p] = f.quantize(depth[p]);
-        }
+        keys = dc.format.quantize_many(&depth);
     }
     stats.quads += BLOCK_PIXELS as u64 / 4;
     stats.fragments_covered += BLOCK_PIXELS as u64;

@@ -912,6 +912,29 @@ impl FragmentShader for InterpNoDiscard {
     }
 }
 
+/// The interpolated attribute, with a scattered fifth of the pixels discarded (blocks whose
+/// quads keep one, two, three or four lanes).
+struct InterpSomeDiscarded;
+impl FragmentShader for InterpSomeDiscarded {
+    type Varyings = Vec4;
+    type Output = Vec4;
+    fn shade(&self, f: &Fragment<Vec4>) -> Option<Vec4> {
+        let (x, y) = f.pixel();
+        ((7 * x + 3 * y) % 5 != 0).then_some(*f.varyings())
+    }
+}
+
+/// Which fragment shader [`render_blocks`] runs.
+#[derive(Clone, Copy, Debug)]
+enum BlockFs {
+    /// [`Interp`]: may discard (as far as the back end knows), never does.
+    MayDiscard,
+    /// [`InterpNoDiscard`].
+    NoDiscard,
+    /// [`InterpSomeDiscarded`].
+    Discards,
+}
+
 /// Large triangles at varying w (perspective) and depth, overlapping, half transparent: their
 /// 8x8 blocks are mostly fully covered.
 fn block_scene(rng: &mut Rng) -> Vec<Vert> {
@@ -940,7 +963,7 @@ fn render_blocks(
     verts: &[Vert],
     p: &Pipeline,
     format: DepthFormat,
-    no_discard: bool,
+    fs: BlockFs,
     strips: bool,
 ) -> (Vec<u8>, Vec<f32>, u64) {
     let (w, h) = (160u32, 120u32);
@@ -969,10 +992,10 @@ fn render_blocks(
         q.scissor = r;
         let mut t = RenderTargets::new().color(&mut ct).depth(&mut ds);
         let draw = Draw::new(verts);
-        let st = if no_discard {
-            device().draw(&mut t, &q, &Pass, &InterpNoDiscard, &draw)
-        } else {
-            device().draw(&mut t, &q, &Pass, &Interp, &draw)
+        let st = match fs {
+            BlockFs::MayDiscard => device().draw(&mut t, &q, &Pass, &Interp, &draw),
+            BlockFs::NoDiscard => device().draw(&mut t, &q, &Pass, &InterpNoDiscard, &draw),
+            BlockFs::Discards => device().draw(&mut t, &q, &Pass, &InterpSomeDiscarded, &draw),
         };
         written += st.unwrap().raster.fragments_written;
     }
@@ -986,12 +1009,12 @@ fn fully_covered_blocks_give_the_bits_of_the_per_quad_path() {
         let verts = block_scene(&mut rng);
         for blend in [None, Some(BlendState::ALPHA), Some(BlendState::ADDITIVE)] {
             for format in [DepthFormat::D24UnormS8Uint, DepthFormat::D32Float] {
-                for no_discard in [false, true] {
+                for fs in [BlockFs::MayDiscard, BlockFs::NoDiscard, BlockFs::Discards] {
                     let mut p = Pipeline::default();
                     p.depth_stencil = DepthStencilState::LESS_WRITE;
                     p.targets[0].blend = blend;
-                    let whole = render_blocks(&verts, &p, format, no_discard, false);
-                    let strips = render_blocks(&verts, &p, format, no_discard, true);
+                    let whole = render_blocks(&verts, &p, format, fs, false);
+                    let strips = render_blocks(&verts, &p, format, fs, true);
                     assert!(
                         whole.2 > 2_000,
                         "case {case}: the scene covers much of the target"
@@ -1002,7 +1025,7 @@ fn fully_covered_blocks_give_the_bits_of_the_per_quad_path() {
                     );
                     assert!(
                         whole.0 == strips.0,
-                        "case {case} {blend:?} {format:?} {no_discard}: colours"
+                        "case {case} {blend:?} {format:?} {fs:?}: colours"
                     );
                     let same_depth = whole
                         .1
@@ -1011,7 +1034,7 @@ fn fully_covered_blocks_give_the_bits_of_the_per_quad_path() {
                         .all(|(a, b)| a.to_bits() == b.to_bits());
                     assert!(
                         same_depth,
-                        "case {case} {blend:?} {format:?} {no_discard}: depths"
+                        "case {case} {blend:?} {format:?} {fs:?}: depths"
                     );
                 }
             }
@@ -1036,7 +1059,7 @@ fn every_depth_function_gives_the_per_quad_bits_in_full_blocks() {
             F::Always,
         ] {
             for write in [true, false] {
-                for no_discard in [false, true] {
+                for fs in [BlockFs::MayDiscard, BlockFs::NoDiscard, BlockFs::Discards] {
                     let mut p = Pipeline::default();
                     p.depth_stencil = DepthStencilState {
                         depth_compare: compare,
@@ -1044,9 +1067,9 @@ fn every_depth_function_gives_the_per_quad_bits_in_full_blocks() {
                         stencil: None,
                     };
                     let f = DepthFormat::D24UnormS8Uint;
-                    let whole = render_blocks(&verts, &p, f, no_discard, false);
-                    let strips = render_blocks(&verts, &p, f, no_discard, true);
-                    let what = format!("case {case} {compare:?} write {write} {no_discard}");
+                    let whole = render_blocks(&verts, &p, f, fs, false);
+                    let strips = render_blocks(&verts, &p, f, fs, true);
+                    let what = format!("case {case} {compare:?} write {write} {fs:?}");
                     assert_eq!(whole.2, strips.2, "{what}: fragments written");
                     assert!(whole.0 == strips.0, "{what}: colours");
                     assert!(whole.1 == strips.1, "{what}: depths");

@@ -226,6 +226,27 @@ impl DepthFormat {
         }
     }
 
+    /// [`quantize`](Self::quantize) of `N` depths, the format matched once outside the loop
+    /// so that the lanes convert together (four doubles per instruction with AVX2): the
+    /// same keys.
+    #[inline(always)]
+    pub fn quantize_many<const N: usize>(self, z: &[f32; N]) -> [u32; N] {
+        let mut keys = [0u32; N];
+        match self {
+            DepthFormat::D24UnormS8Uint => {
+                for (k, &z) in keys.iter_mut().zip(z) {
+                    *k = DepthFormat::D24UnormS8Uint.quantize(z);
+                }
+            }
+            f => {
+                for (k, &z) in keys.iter_mut().zip(z) {
+                    *k = f.quantize(z);
+                }
+            }
+        }
+        keys
+    }
+
     /// The depth value a stored key represents.
     #[inline]
     pub fn dequantize(self, key: u32) -> f32 {
@@ -273,10 +294,12 @@ pub fn unorm8x4_quad(c: [Vec4; 4]) -> [u32; 4] {
         use std::arch::x86_64::{_mm_cvtps_epi32, _mm_packs_epi32, _mm_packus_epi16};
         // Clamped to [0, 255] (NaN to 0) before the conversion, so the packs never saturate;
         // the conversion rounds to nearest even like the 2^23 addition of `unorm8x4`.
-        let x = c.map(|v| Vec4::select(v.cmpgt(Vec4::ZERO), v.min(Vec4::ONE), Vec4::ZERO) * 255.0);
+        let x = crate::map4(c, |v| {
+            Vec4::select(v.cmpgt(Vec4::ZERO), v.min(Vec4::ONE), Vec4::ZERO) * 255.0
+        });
         // SAFETY: SSE2 is part of the x86-64 baseline, so these instructions always exist.
         let packed = unsafe {
-            let [a, b, c, d] = x.map(|v| _mm_cvtps_epi32(v.into()));
+            let [a, b, c, d] = crate::map4(x, |v| _mm_cvtps_epi32(v.into()));
             _mm_packus_epi16(_mm_packs_epi32(a, b), _mm_packs_epi32(c, d))
         };
         bytemuck::cast(packed)
@@ -302,15 +325,15 @@ pub fn rgba8_quad_to_f32(px: [u32; 4]) -> [Vec4; 4] {
         let lanes = unsafe {
             let z = _mm_setzero_si128();
             let (lo, hi) = (_mm_unpacklo_epi8(v, z), _mm_unpackhi_epi8(v, z));
-            [
+            let words = [
                 _mm_unpacklo_epi16(lo, z),
                 _mm_unpackhi_epi16(lo, z),
                 _mm_unpacklo_epi16(hi, z),
                 _mm_unpackhi_epi16(hi, z),
-            ]
-            .map(|w| _mm_cvtepi32_ps(w))
+            ];
+            crate::map4(words, |w| _mm_cvtepi32_ps(w))
         };
-        lanes.map(|w| Vec4::from(w) * (1.0 / 255.0))
+        crate::map4(lanes, |w| Vec4::from(w) * (1.0 / 255.0))
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
@@ -492,5 +515,32 @@ mod tests {
             assert_eq!(f.quantize(2.0), f.quantize(1.0));
         }
         assert_eq!(DepthFormat::D24UnormS8Uint.quantize(1.0), 16_777_215);
+    }
+
+    #[test]
+    fn depth_keys_of_many_lanes_equal_the_single_keys() {
+        // Exact D24 steps and the midpoints between them (ties to even), out-of-range
+        // values, NaN and infinities.
+        let mut zs: Vec<f32> = (0..40).map(|k| k as f32 / 16_777_215.0).collect();
+        zs.extend((0..40).map(|k| (k as f32 + 0.5) / 16_777_215.0));
+        zs.extend([
+            -1.0,
+            -0.0,
+            0.5,
+            1.0,
+            1.5,
+            f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+        ]);
+        for f in [DepthFormat::D32Float, DepthFormat::D24UnormS8Uint] {
+            for w in zs.chunks_exact(8) {
+                let z: [f32; 8] = w.try_into().unwrap();
+                let keys = f.quantize_many(&z);
+                for (k, &z) in keys.iter().zip(&z) {
+                    assert_eq!(*k, f.quantize(z), "{f:?} {z}");
+                }
+            }
+        }
     }
 }

@@ -637,7 +637,7 @@ impl Sampler {
                 let (i0, j0) = (floor_i32(u), floor_i32(v));
                 let (a, b) = (fract(u), fract(v));
                 // The 2x2 stored depths (one footprint fetch where every tap is a texel).
-                let d = self.bilinear_taps(tex, 0, i0, j0, 0).map(|t| t.x);
+                let d = crate::map4(self.bilinear_taps(tex, 0, i0, j0, 0), |t| t.x);
                 let top = pass(d[0]) * (1.0 - a) + pass(d[1]) * a;
                 let bottom = pass(d[2]) * (1.0 - a) + pass(d[3]) * a;
                 top * (1.0 - b) + bottom * b

@@ -436,13 +436,13 @@ impl TexelSource for Texture {
         ];
         if self.format == ColorFormat::Rgba8Unorm {
             // The common case without a format dispatch per texel.
-            return idx.map(|i| {
+            return crate::map4(idx, |i| {
                 let p = &l.data[i * 4..i * 4 + 4];
                 Vec4::new(p[0] as f32, p[1] as f32, p[2] as f32, p[3] as f32) * (1.0 / 255.0)
             });
         }
         let bpp = self.format.bytes_per_pixel();
-        idx.map(|i| self.format.decode(&l.data[i * bpp..i * bpp + bpp]))
+        crate::map4(idx, |i| self.format.decode(&l.data[i * bpp..i * bpp + bpp]))
     }
 }
 
@@ -478,7 +478,7 @@ impl TexelSource for DepthStencilTarget {
     #[inline(always)]
     fn fetch_footprint(&self, _: u32, xs: [u32; 2], ys: [u32; 2], _: u32) -> [Vec4; 4] {
         let d = self.depth_footprint(xs, ys);
-        d.map(Vec4::splat)
+        crate::map4(d, Vec4::splat)
     }
 }
 

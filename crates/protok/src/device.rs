@@ -565,6 +565,10 @@ impl Device {
                         prims.reserve((e - s) + (e - s) / 4);
                     }
                     let mut captured: Vec<VertexOutput<S::Out>> = Vec::new();
+                    // (tile, primitive) pairs, added as each primitive is set up: binning
+                    // in a second pass over the batch read every primitive back from
+                    // memory (62% of `bin` on its first load).
+                    let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(prims.capacity());
                     let mut poly: Vec<ClipVertex<S::Out, D>> = Vec::new();
                     let mut win: Vec<WindowVertex<S::Out>> = Vec::new();
                     let mut scratch = S::Scratch::default();
@@ -574,7 +578,8 @@ impl Device {
                             if capture {
                                 captured.extend(v[..per].iter().map(|c| to_output(c)));
                             }
-                            let Some((_, setup)) = setup else { return };
+                            let Some((grid, setup)) = setup else { return };
+                            let first = prims.len();
                             match kind {
                                 PrimitiveKind::Triangle => {
                                     let [a, b, c] = v;
@@ -611,10 +616,13 @@ impl Device {
                                     }
                                 }
                             }
+                            for (i, p) in prims.iter().enumerate().skip(first) {
+                                bin(p, i as u32, grid, &mut pairs);
+                            }
                         });
                     }
                     FrontOut {
-                        chunk: setup.map(|(grid, _)| Chunk::new(prims, grid, grid.tile_count())),
+                        chunk: setup.map(|(grid, _)| Chunk::new(prims, &pairs, grid.tile_count())),
                         captured,
                         counters: S::counters(&scratch),
                     }
@@ -1052,13 +1060,11 @@ struct Chunk<V> {
 }
 
 impl<V> Chunk<V> {
-    fn new(prims: Vec<RasterPrim<V>>, grid: &TileGrid, ntiles: usize) -> Self {
-        let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(prims.len());
-        for (i, p) in prims.iter().enumerate() {
-            bin(p, i as u32, grid, &mut pairs);
-        }
+    /// The chunk of `prims` with their `(tile, primitive)` pairs ([`bin`]'s, in submission
+    /// order).
+    fn new(prims: Vec<RasterPrim<V>>, pairs: &[(u32, u32)], ntiles: usize) -> Self {
         let mut offsets = vec![0u32; ntiles + 1];
-        for &(t, _) in &pairs {
+        for &(t, _) in pairs {
             offsets[t as usize + 1] += 1;
         }
         for i in 0..ntiles {
@@ -1066,7 +1072,7 @@ impl<V> Chunk<V> {
         }
         let mut cursor = offsets.clone();
         let mut entries = vec![0u32; pairs.len()];
-        for &(t, p) in &pairs {
+        for &(t, p) in pairs {
             entries[cursor[t as usize] as usize] = p;
             cursor[t as usize] += 1;
         }

@@ -210,6 +210,11 @@ impl SetupState {
 
     /// Sets up a clipped polygon (a convex fan, 3 or more vertices) as triangles, lines or
     /// points according to the polygon mode, after culling.
+    // Inlined into the front end's loop: there the window vertices of an unclipped triangle
+    // are still in registers. Called, the orientation loop loaded each vertex's (x, y) as
+    // one 8-byte word from two 4-byte stores just made (a store-forwarding stall: 72% of
+    // `polygon`, ~14% of tris at 1 thread).
+    #[inline(always)]
     pub fn polygon<V: Varyings>(
         &self,
         poly: &[WindowVertex<V>],

@@ -407,8 +407,8 @@ impl DepthStencilTarget {
     #[inline(always)]
     pub fn depth_footprint(&self, xs: [u32; 2], ys: [u32; 2]) -> [f32; 4] {
         let (w, h) = (self.width(), self.height());
-        let [x0, x1] = xs.map(|x| x.min(w - 1));
-        let [y0, y1] = ys.map(|y| y.min(h - 1));
+        let (x0, x1) = (xs[0].min(w - 1), xs[1].min(w - 1));
+        let (y0, y1) = (ys[0].min(h - 1), ys[1].min(h - 1));
         let at = [(x0, y0), (x1, y0), (x0, y1), (x1, y1)];
         let mut out = [0.0; 4];
         for (o, (x, y)) in out.iter_mut().zip(at) {

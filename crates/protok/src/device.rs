@@ -172,6 +172,7 @@ impl DrawStats {
 pub struct Device {
     pool: rayon::ThreadPool,
     limits: Limits,
+    portable: bool,
 }
 
 impl Device {
@@ -188,7 +189,31 @@ impl Device {
         Ok(Device {
             pool,
             limits: Limits::DEFAULT,
+            portable: false,
         })
+    }
+
+    /// The same device, whose back end runs its portable path even on a CPU with AVX2: the
+    /// path an x86-64 CPU without AVX2 runs, in baseline (SSE2) instructions and with the
+    /// general merge for every pipeline state. Frames are the same bits either way; this is
+    /// for checking that, and for comparing the two paths' speed. Other architectures have
+    /// one back end, which this does not change.
+    ///
+    /// ```
+    /// use protok::Device;
+    /// let device = Device::new(1)?.with_portable_back_end(true);
+    /// assert!(device.portable_back_end());
+    /// # Ok::<(), protok::Error>(())
+    /// ```
+    pub fn with_portable_back_end(mut self, on: bool) -> Self {
+        self.portable = on;
+        self
+    }
+
+    /// Whether the back end always runs its portable path (see
+    /// [`with_portable_back_end`](Self::with_portable_back_end)).
+    pub fn portable_back_end(&self) -> bool {
+        self.portable
     }
 
     /// The same device with other caps on draws (vertex, index, instance counts): see
@@ -668,19 +693,21 @@ impl Device {
             | if blend_rgba8 { BLEND_RGBA8 } else { 0 };
         let fs = run.fs;
         let be: &BackEnd = be;
+        let portable = self.portable;
+        // Every specialisation is a copy of the whole back end for each fragment shader, so
+        // draws whose fast path is not the bound state share one: the depth and stencil bits
+        // only say that the state may be bound (each use also checks it), so a superset is
+        // the same arithmetic. A colour path without depth runs the depth one (its test is
+        // skipped once per quad), and a stencil draw always runs the depth-and-stencil one.
         let stats = self.pool.install(|| match kind {
-            0 => raster_tiles::<FS, 0>(fs, be, &chunks, tiles),
-            1 => raster_tiles::<FS, 1>(fs, be, &chunks, tiles),
-            2 => raster_tiles::<FS, 2>(fs, be, &chunks, tiles),
-            3 => raster_tiles::<FS, 3>(fs, be, &chunks, tiles),
-            4 => raster_tiles::<FS, 4>(fs, be, &chunks, tiles),
-            5 => raster_tiles::<FS, 5>(fs, be, &chunks, tiles),
-            6 => raster_tiles::<FS, 6>(fs, be, &chunks, tiles),
-            7 => raster_tiles::<FS, 7>(fs, be, &chunks, tiles),
-            8 => raster_tiles::<FS, 8>(fs, be, &chunks, tiles),
-            9 => raster_tiles::<FS, 9>(fs, be, &chunks, tiles),
-            10 => raster_tiles::<FS, 10>(fs, be, &chunks, tiles),
-            _ => raster_tiles::<FS, 11>(fs, be, &chunks, tiles),
+            0 | 1 => raster_tiles::<FS, 1>(fs, be, &chunks, tiles, portable),
+            2 | 3 => raster_tiles::<FS, 3>(fs, be, &chunks, tiles, portable),
+            4 => raster_tiles::<FS, 4>(fs, be, &chunks, tiles, portable),
+            5 => raster_tiles::<FS, 5>(fs, be, &chunks, tiles, portable),
+            6 | 7 => raster_tiles::<FS, 7>(fs, be, &chunks, tiles, portable),
+            8 => raster_tiles::<FS, 8>(fs, be, &chunks, tiles, portable),
+            9 => raster_tiles::<FS, 9>(fs, be, &chunks, tiles, portable),
+            _ => raster_tiles::<FS, 11>(fs, be, &chunks, tiles, portable),
         });
         run.stats.raster.add(&stats);
         recycle(&mut run.prim_pool, chunks);
@@ -982,13 +1009,14 @@ fn raster_tiles<FS: FragmentShader, const M: u8>(
     be: &BackEnd,
     chunks: &[Chunk<FS::Varyings>],
     tiles: Vec<TileTargets>,
+    portable: bool,
 ) -> RasterStats {
     tiles
         .into_par_iter()
         .enumerate()
         .map(|(t, mut tile)| {
             let mut st = RasterStats::default();
-            run_tile::<FS, M>(fs, be, chunks, t, &mut tile, &mut st);
+            run_tile::<FS, M>(fs, be, chunks, t, &mut tile, &mut st, portable);
             st
         })
         .reduce(RasterStats::default, |mut a, b| {
@@ -998,7 +1026,8 @@ fn raster_tiles<FS: FragmentShader, const M: u8>(
 }
 
 /// One tile's bins of every chunk, in order, compiled for the widest vector instructions the
-/// CPU has (AVX2 and FMA where present; the same arithmetic, so the same bits, either way).
+/// CPU has (AVX2 and FMA where present, unless `portable`; the same arithmetic, so the same
+/// bits, either way).
 fn run_tile<FS: FragmentShader, const M: u8>(
     fs: &FS,
     be: &BackEnd,
@@ -1006,22 +1035,8 @@ fn run_tile<FS: FragmentShader, const M: u8>(
     t: usize,
     tile: &mut TileTargets,
     st: &mut RasterStats,
+    portable: bool,
 ) {
-    #[inline(always)]
-    fn body<FS: FragmentShader, const M: u8>(
-        fs: &FS,
-        be: &BackEnd,
-        chunks: &[Chunk<FS::Varyings>],
-        t: usize,
-        tile: &mut TileTargets,
-        st: &mut RasterStats,
-    ) {
-        for c in chunks {
-            for &pi in c.bin(t) {
-                rasterize::<FS, M>(fs, be, &c.prims[pi as usize], tile, st);
-            }
-        }
-    }
     #[cfg(target_arch = "x86_64")]
     {
         #[target_feature(enable = "avx2,fma,bmi1,bmi2,popcnt,lzcnt")]
@@ -1033,10 +1048,11 @@ fn run_tile<FS: FragmentShader, const M: u8>(
             tile: &mut TileTargets,
             st: &mut RasterStats,
         ) {
-            body::<FS, M>(fs, be, chunks, t, tile, st)
+            tile_bins::<FS, M>(fs, be, chunks, t, tile, st)
         }
         use std::arch::is_x86_feature_detected as has;
-        let wide_cpu = has!("avx2")
+        let wide_cpu = !portable
+            && has!("avx2")
             && has!("fma")
             && has!("bmi1")
             && has!("bmi2")
@@ -1045,10 +1061,50 @@ fn run_tile<FS: FragmentShader, const M: u8>(
         if wide_cpu {
             // SAFETY: the CPU has every feature `wide` is compiled for (checked just above).
             unsafe { wide::<FS, M>(fs, be, chunks, t, tile, st) };
-            return;
+        } else {
+            general_back_end::<FS>(fs, be, chunks, t, tile, st);
         }
     }
-    body::<FS, M>(fs, be, chunks, t, tile, st)
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = portable;
+        tile_bins::<FS, M>(fs, be, chunks, t, tile, st)
+    }
+}
+
+/// The back end of an x86-64 CPU without AVX2: one copy per fragment shader, the general
+/// merge (depth and stencil where bound, any colour target), which gives the same bits as
+/// every specialisation. A second set of specialisations for the CPUs that lack AVX2 would
+/// double the back end's code, and the compile time of every program that draws.
+#[cfg(target_arch = "x86_64")]
+#[inline(never)]
+fn general_back_end<FS: FragmentShader>(
+    fs: &FS,
+    be: &BackEnd,
+    chunks: &[Chunk<FS::Varyings>],
+    t: usize,
+    tile: &mut TileTargets,
+    st: &mut RasterStats,
+) {
+    use crate::raster::merge_kind::{DEPTH, STENCIL};
+    tile_bins::<FS, { DEPTH | STENCIL }>(fs, be, chunks, t, tile, st)
+}
+
+/// Rasterizes tile `t`'s bins of every chunk, in submission order.
+#[inline(always)]
+fn tile_bins<FS: FragmentShader, const M: u8>(
+    fs: &FS,
+    be: &BackEnd,
+    chunks: &[Chunk<FS::Varyings>],
+    t: usize,
+    tile: &mut TileTargets,
+    st: &mut RasterStats,
+) {
+    for c in chunks {
+        for &pi in c.bin(t) {
+            rasterize::<FS, M>(fs, be, &c.prims[pi as usize], tile, st);
+        }
+    }
 }
 
 /// Set-up primitives of one front-end chunk and their tile bins (counting-sorted by tile,

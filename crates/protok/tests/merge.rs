@@ -1078,3 +1078,95 @@ fn every_depth_function_gives_the_per_quad_bits_in_full_blocks() {
         }
     }
 }
+
+/// Every merge specialisation against the portable back end (the path of a CPU without
+/// AVX2, one general merge for every state): the same colours, depths, stencil values and
+/// counters, with early and late tests, discards, both depth formats, blending, masks and
+/// stencil, drawn twice so that the second draw tests against the first.
+#[test]
+fn the_portable_back_end_gives_the_bits_of_every_specialisation() {
+    let stencil = StencilState {
+        front: StencilFace {
+            compare: CompareFunction::NotEqual,
+            fail_op: StencilOp::Invert,
+            depth_fail_op: StencilOp::DecrementClamp,
+            pass_op: StencilOp::IncrementClamp,
+        },
+        back: StencilFace {
+            compare: CompareFunction::Always,
+            fail_op: StencilOp::Keep,
+            depth_fail_op: StencilOp::Zero,
+            pass_op: StencilOp::Replace,
+        },
+        read_mask: 0x0F,
+        write_mask: 0xFE,
+        reference: 3,
+    };
+    let render = |verts: &[Vert], p: &Pipeline, format, fs: BlockFs, depth: bool, portable| {
+        let (w, h) = (96u32, 80u32);
+        let mut ct = ColorTarget::new(w, h, ColorFormat::Rgba8Unorm).unwrap();
+        let mut ds = DepthStencilTarget::new(w, h, format).unwrap();
+        ct.clear(Vec4::new(0.1, 0.2, 0.3, 1.0));
+        ds.clear_depth(0.75);
+        ds.clear_stencil(1);
+        let dev = Device::new(2).unwrap().with_portable_back_end(portable);
+        assert_eq!(dev.portable_back_end(), portable);
+        let mut stats = Vec::new();
+        for _ in 0..2 {
+            let mut t = RenderTargets::new().color(&mut ct);
+            if depth {
+                t = t.depth(&mut ds);
+            }
+            let draw = Draw::new(verts);
+            let st = match fs {
+                BlockFs::MayDiscard => dev.draw(&mut t, p, &Pass, &Interp, &draw),
+                BlockFs::NoDiscard => dev.draw(&mut t, p, &Pass, &InterpNoDiscard, &draw),
+                BlockFs::Discards => dev.draw(&mut t, p, &Pass, &InterpSomeDiscarded, &draw),
+            };
+            stats.push(st.unwrap().raster);
+        }
+        (ct.read_rgba8(), ds.read_depth(), ds.read_stencil(), stats)
+    };
+    let mut rng = Rng::new(23);
+    let verts = block_scene(&mut rng);
+    let mut checked = 0;
+    for depth in [false, true] {
+        for with_stencil in [false, true] {
+            for blend in [None, Some(BlendState::ALPHA), Some(BlendState::ADDITIVE)] {
+                for mask in [ColorMask::ALL, ColorMask(0b0111)] {
+                    for fs in [BlockFs::MayDiscard, BlockFs::NoDiscard, BlockFs::Discards] {
+                        for format in [DepthFormat::D24UnormS8Uint, DepthFormat::D32Float] {
+                            if with_stencil && (!depth || format == DepthFormat::D32Float) {
+                                continue;
+                            }
+                            let mut p = Pipeline::default();
+                            p.depth_stencil = DepthStencilState::LESS_WRITE;
+                            // The second draw passes where the first wrote its own depths.
+                            p.depth_stencil.depth_compare = CompareFunction::LessEqual;
+                            p.depth_stencil.stencil = with_stencil.then_some(stencil);
+                            p.targets[0].blend = blend;
+                            p.targets[0].write_mask = mask;
+                            let wide = render(&verts, &p, format, fs, depth, false);
+                            let portable = render(&verts, &p, format, fs, depth, true);
+                            let what = format!(
+                                "depth {depth} stencil {with_stencil} {blend:?} {mask:?} \
+                                 {fs:?} {format:?}"
+                            );
+                            assert!(
+                                wide.3.iter().all(|s| s.fragments_written > 1_000),
+                                "{what}: the scene covers much of the target"
+                            );
+                            assert_eq!(wide.3, portable.3, "{what}: counters");
+                            assert!(wide.0 == portable.0, "{what}: colours");
+                            assert!(wide.1 == portable.1, "{what}: depths");
+                            assert!(wide.2 == portable.2, "{what}: stencil");
+                            checked += 1;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    // Blends x masks x shaders, times the (depth, stencil, format) combinations.
+    assert_eq!(checked, 3 * 2 * 3 * (2 + 2 + 1));
+}

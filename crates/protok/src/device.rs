@@ -1016,7 +1016,8 @@ fn raster_tiles<FS: FragmentShader, const M: u8>(
         .enumerate()
         .map(|(t, mut tile)| {
             let mut st = RasterStats::default();
-            run_tile::<FS, M>(fs, be, chunks, t, &mut tile, &mut st, portable);
+            let job = TileJob { fs, be, chunks, t };
+            run_tile::<FS, M>(&job, &mut tile, &mut st, portable);
             st
         })
         .reduce(RasterStats::default, |mut a, b| {
@@ -1025,14 +1026,20 @@ fn raster_tiles<FS: FragmentShader, const M: u8>(
         })
 }
 
+/// What one tile of a draw's back end reads: the program, the draw's state, the chunks and
+/// the tile's index (whose bins it runs).
+struct TileJob<'a, FS: FragmentShader> {
+    fs: &'a FS,
+    be: &'a BackEnd,
+    chunks: &'a [Chunk<FS::Varyings>],
+    t: usize,
+}
+
 /// One tile's bins of every chunk, in order, compiled for the widest vector instructions the
 /// CPU has (AVX2 and FMA where present, unless `portable`; the same arithmetic, so the same
 /// bits, either way).
 fn run_tile<FS: FragmentShader, const M: u8>(
-    fs: &FS,
-    be: &BackEnd,
-    chunks: &[Chunk<FS::Varyings>],
-    t: usize,
+    job: &TileJob<FS>,
     tile: &mut TileTargets,
     st: &mut RasterStats,
     portable: bool,
@@ -1041,14 +1048,11 @@ fn run_tile<FS: FragmentShader, const M: u8>(
     {
         #[target_feature(enable = "avx2,fma,bmi1,bmi2,popcnt,lzcnt")]
         fn wide<FS: FragmentShader, const M: u8>(
-            fs: &FS,
-            be: &BackEnd,
-            chunks: &[Chunk<FS::Varyings>],
-            t: usize,
+            job: &TileJob<FS>,
             tile: &mut TileTargets,
             st: &mut RasterStats,
         ) {
-            tile_bins::<FS, M>(fs, be, chunks, t, tile, st)
+            tile_bins::<FS, M>(job, tile, st)
         }
         use std::arch::is_x86_feature_detected as has;
         let wide_cpu = !portable
@@ -1060,15 +1064,15 @@ fn run_tile<FS: FragmentShader, const M: u8>(
             && has!("lzcnt");
         if wide_cpu {
             // SAFETY: the CPU has every feature `wide` is compiled for (checked just above).
-            unsafe { wide::<FS, M>(fs, be, chunks, t, tile, st) };
+            unsafe { wide::<FS, M>(job, tile, st) };
         } else {
-            general_back_end::<FS>(fs, be, chunks, t, tile, st);
+            general_back_end::<FS>(job, tile, st);
         }
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
         let _ = portable;
-        tile_bins::<FS, M>(fs, be, chunks, t, tile, st)
+        tile_bins::<FS, M>(job, tile, st)
     }
 }
 
@@ -1079,30 +1083,24 @@ fn run_tile<FS: FragmentShader, const M: u8>(
 #[cfg(target_arch = "x86_64")]
 #[inline(never)]
 fn general_back_end<FS: FragmentShader>(
-    fs: &FS,
-    be: &BackEnd,
-    chunks: &[Chunk<FS::Varyings>],
-    t: usize,
+    job: &TileJob<FS>,
     tile: &mut TileTargets,
     st: &mut RasterStats,
 ) {
     use crate::raster::merge_kind::{DEPTH, STENCIL};
-    tile_bins::<FS, { DEPTH | STENCIL }>(fs, be, chunks, t, tile, st)
+    tile_bins::<FS, { DEPTH | STENCIL }>(job, tile, st)
 }
 
-/// Rasterizes tile `t`'s bins of every chunk, in submission order.
+/// Rasterizes the tile's bins of every chunk, in submission order.
 #[inline(always)]
 fn tile_bins<FS: FragmentShader, const M: u8>(
-    fs: &FS,
-    be: &BackEnd,
-    chunks: &[Chunk<FS::Varyings>],
-    t: usize,
+    job: &TileJob<FS>,
     tile: &mut TileTargets,
     st: &mut RasterStats,
 ) {
-    for c in chunks {
-        for &pi in c.bin(t) {
-            rasterize::<FS, M>(fs, be, &c.prims[pi as usize], tile, st);
+    for c in job.chunks {
+        for &pi in c.bin(job.t) {
+            rasterize::<FS, M>(job.fs, job.be, &c.prims[pi as usize], tile, st);
         }
     }
 }

@@ -194,8 +194,9 @@ impl Device {
     }
 
     /// The same device, whose back end runs its portable path even on a CPU with AVX2: the
-    /// path an x86-64 CPU without AVX2 runs, in baseline (SSE2) instructions and with the
-    /// general merge for every pipeline state. Frames are the same bits either way; this is
+    /// path an x86-64 CPU without AVX2 runs, in baseline (SSE2) instructions and with three
+    /// merge copies (the inline RGBA8 store, the inline RGBA8 blend, the general merge)
+    /// instead of eight. Frames are the same bits either way; this is
     /// for checking that, and for comparing the two paths' speed. Other architectures have
     /// one back end, which this does not change.
     ///
@@ -1066,7 +1067,16 @@ fn run_tile<FS: FragmentShader, const M: u8>(
             // SAFETY: the CPU has every feature `wide` is compiled for (checked just above).
             unsafe { wide::<FS, M>(job, tile, st) };
         } else {
-            general_back_end::<FS>(job, tile, st);
+            use crate::raster::merge_kind::{BLEND_RGBA8, DEPTH, FAST_RGBA8, STENCIL};
+            // The portable copies: the inline RGBA8 store, the inline RGBA8 blend (both with
+            // depth where bound), and the general merge for everything else.
+            if M & STENCIL == 0 && M & FAST_RGBA8 != 0 {
+                baseline::<FS, { DEPTH | FAST_RGBA8 }>(job, tile, st);
+            } else if M & STENCIL == 0 && M & BLEND_RGBA8 != 0 {
+                baseline::<FS, { DEPTH | BLEND_RGBA8 }>(job, tile, st);
+            } else {
+                baseline::<FS, { DEPTH | STENCIL }>(job, tile, st);
+            }
         }
     }
     #[cfg(not(target_arch = "x86_64"))]
@@ -1076,19 +1086,19 @@ fn run_tile<FS: FragmentShader, const M: u8>(
     }
 }
 
-/// The back end of an x86-64 CPU without AVX2: one copy per fragment shader, the general
-/// merge (depth and stencil where bound, any colour target), which gives the same bits as
-/// every specialisation. A second set of specialisations for the CPUs that lack AVX2 would
-/// double the back end's code, and the compile time of every program that draws.
+/// The back end of an x86-64 CPU without AVX2, in baseline instructions: three copies per
+/// fragment shader (not one per merge kind, and not inlined into each), which give the same
+/// bits as every specialisation. A full second set of specialisations for the CPUs that
+/// lack AVX2 would double the back end's code, and the compile time of every program that
+/// draws.
 #[cfg(target_arch = "x86_64")]
 #[inline(never)]
-fn general_back_end<FS: FragmentShader>(
+fn baseline<FS: FragmentShader, const M: u8>(
     job: &TileJob<FS>,
     tile: &mut TileTargets,
     st: &mut RasterStats,
 ) {
-    use crate::raster::merge_kind::{DEPTH, STENCIL};
-    tile_bins::<FS, { DEPTH | STENCIL }>(job, tile, st)
+    tile_bins::<FS, M>(job, tile, st)
 }
 
 /// Rasterizes the tile's bins of every chunk, in submission order.

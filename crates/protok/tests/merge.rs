@@ -1080,7 +1080,8 @@ fn every_depth_function_gives_the_per_quad_bits_in_full_blocks() {
 }
 
 /// Every merge specialisation against the portable back end (the path of a CPU without
-/// AVX2, one general merge for every state): the same colours, depths, stencil values and
+/// AVX2: the inline RGBA8 store, the inline RGBA8 blend, or the general merge for every
+/// other state, each run here): the same colours, depths, stencil values and
 /// counters, with early and late tests, discards, both depth formats, blending, masks and
 /// stencil, drawn twice so that the second draw tests against the first.
 #[test]

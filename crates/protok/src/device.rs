@@ -196,9 +196,9 @@ impl Device {
     /// The same device, whose back end runs its portable path even on a CPU with AVX2: the
     /// path an x86-64 CPU without AVX2 runs, in baseline (SSE2) instructions and with three
     /// merge copies (the inline RGBA8 store, the inline RGBA8 blend, the general merge)
-    /// instead of eight. Frames are the same bits either way; this is
-    /// for checking that, and for comparing the two paths' speed. Other architectures have
-    /// one back end, which this does not change.
+    /// instead of eight. Frames are the same bits either way; this is for checking that,
+    /// and for comparing the two paths' speed. Other architectures have one back end, which
+    /// this does not change.
     ///
     /// ```
     /// use protok::Device;

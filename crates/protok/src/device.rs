@@ -1012,13 +1012,20 @@ fn raster_tiles<FS: FragmentShader, const M: u8>(
     tiles: Vec<TileTargets>,
     portable: bool,
 ) -> RasterStats {
+    let wide = !portable && wide_cpu();
     tiles
         .into_par_iter()
         .enumerate()
         .map(|(t, mut tile)| {
             let mut st = RasterStats::default();
-            let job = TileJob { fs, be, chunks, t };
-            run_tile::<FS, M>(&job, &mut tile, &mut st, portable);
+            let job = TileJob {
+                fs,
+                be,
+                chunks,
+                t,
+                wide,
+            };
+            run_tile::<FS, M>(&job, &mut tile, &mut st);
             st
         })
         .reduce(RasterStats::default, |mut a, b| {
@@ -1027,23 +1034,40 @@ fn raster_tiles<FS: FragmentShader, const M: u8>(
         })
 }
 
-/// What one tile of a draw's back end reads: the program, the draw's state, the chunks and
-/// the tile's index (whose bins it runs).
+/// What one tile of a draw's back end reads: the program, the draw's state, the chunks, the
+/// tile's index (whose bins it runs) and whether the AVX2 copies run (chosen once per draw).
 struct TileJob<'a, FS: FragmentShader> {
     fs: &'a FS,
     be: &'a BackEnd,
     chunks: &'a [Chunk<FS::Varyings>],
     t: usize,
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+    wide: bool,
+}
+
+/// Whether the CPU has every feature the AVX2 copies of the back end are compiled for.
+fn wide_cpu() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::is_x86_feature_detected as has;
+        has!("avx2")
+            && has!("fma")
+            && has!("bmi1")
+            && has!("bmi2")
+            && has!("popcnt")
+            && has!("lzcnt")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    false
 }
 
 /// One tile's bins of every chunk, in order, compiled for the widest vector instructions the
-/// CPU has (AVX2 and FMA where present, unless `portable`; the same arithmetic, so the same
-/// bits, either way).
+/// CPU has (AVX2 and FMA where `job.wide`; the same arithmetic, so the same bits, either
+/// way).
 fn run_tile<FS: FragmentShader, const M: u8>(
     job: &TileJob<FS>,
     tile: &mut TileTargets,
     st: &mut RasterStats,
-    portable: bool,
 ) {
     #[cfg(target_arch = "x86_64")]
     {
@@ -1055,16 +1079,9 @@ fn run_tile<FS: FragmentShader, const M: u8>(
         ) {
             tile_bins::<FS, M>(job, tile, st)
         }
-        use std::arch::is_x86_feature_detected as has;
-        let wide_cpu = !portable
-            && has!("avx2")
-            && has!("fma")
-            && has!("bmi1")
-            && has!("bmi2")
-            && has!("popcnt")
-            && has!("lzcnt");
-        if wide_cpu {
-            // SAFETY: the CPU has every feature `wide` is compiled for (checked just above).
+        if job.wide {
+            // SAFETY: `job.wide` is set only where the CPU has every feature `wide` is
+            // compiled for (`wide_cpu`).
             unsafe { wide::<FS, M>(job, tile, st) };
         } else {
             use crate::raster::merge_kind::{BLEND_RGBA8, DEPTH, FAST_RGBA8, STENCIL};
@@ -1080,10 +1097,7 @@ fn run_tile<FS: FragmentShader, const M: u8>(
         }
     }
     #[cfg(not(target_arch = "x86_64"))]
-    {
-        let _ = portable;
-        tile_bins::<FS, M>(job, tile, st)
-    }
+    tile_bins::<FS, M>(job, tile, st)
 }
 
 /// The back end of an x86-64 CPU without AVX2, in baseline instructions: three copies per

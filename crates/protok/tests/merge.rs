@@ -956,6 +956,23 @@ fn block_scene(rng: &mut Rng) -> Vec<Vert> {
     v
 }
 
+/// One draw of `verts` with the fragment program `fs` names.
+fn draw_block_fs(
+    dev: &Device,
+    t: &mut RenderTargets,
+    p: &Pipeline,
+    fs: BlockFs,
+    verts: &[Vert],
+) -> DrawStats {
+    let draw = Draw::new(verts);
+    match fs {
+        BlockFs::MayDiscard => dev.draw(t, p, &Pass, &Interp, &draw),
+        BlockFs::NoDiscard => dev.draw(t, p, &Pass, &InterpNoDiscard, &draw),
+        BlockFs::Discards => dev.draw(t, p, &Pass, &InterpSomeDiscarded, &draw),
+    }
+    .unwrap()
+}
+
 /// Renders the scene into fresh targets; with `strips`, as vertical scissor strips 3 pixels
 /// wide, so that no 8x8 block is inside the rectangle a primitive is rasterized in and every
 /// pixel goes through the per-quad path.
@@ -991,13 +1008,9 @@ fn render_blocks(
         let mut q = *p;
         q.scissor = r;
         let mut t = RenderTargets::new().color(&mut ct).depth(&mut ds);
-        let draw = Draw::new(verts);
-        let st = match fs {
-            BlockFs::MayDiscard => device().draw(&mut t, &q, &Pass, &Interp, &draw),
-            BlockFs::NoDiscard => device().draw(&mut t, &q, &Pass, &InterpNoDiscard, &draw),
-            BlockFs::Discards => device().draw(&mut t, &q, &Pass, &InterpSomeDiscarded, &draw),
-        };
-        written += st.unwrap().raster.fragments_written;
+        written += draw_block_fs(&device(), &mut t, &q, fs, verts)
+            .raster
+            .fragments_written;
     }
     (ct.read_rgba8(), ds.read_depth(), written)
 }
@@ -1118,13 +1131,7 @@ fn the_portable_back_end_gives_the_bits_of_every_specialisation() {
             if depth {
                 t = t.depth(&mut ds);
             }
-            let draw = Draw::new(verts);
-            let st = match fs {
-                BlockFs::MayDiscard => dev.draw(&mut t, p, &Pass, &Interp, &draw),
-                BlockFs::NoDiscard => dev.draw(&mut t, p, &Pass, &InterpNoDiscard, &draw),
-                BlockFs::Discards => dev.draw(&mut t, p, &Pass, &InterpSomeDiscarded, &draw),
-            };
-            stats.push(st.unwrap().raster);
+            stats.push(draw_block_fs(&dev, &mut t, p, fs, verts).raster);
         }
         (ct.read_rgba8(), ds.read_depth(), ds.read_stencil(), stats)
     };

@@ -198,13 +198,11 @@ fn quads<FS: FragmentShader, const M: u8>(
                     ev[i] + step_x[i] + step_y[i],
                 ]
             };
-            let e0 = lane_e(0);
-            let e2 = lane_e(2);
             let inner = qx >= x0 && qx + 1 < x1 && qy >= y0 && qy + 1 < y1;
             let mask = if full && inner {
                 0xF
             } else {
-                let e1 = lane_e(1);
+                let (e0, e1, e2) = (lane_e(0), lane_e(1), lane_e(2));
                 let mut mask = 0u8;
                 for l in 0..4 {
                     let px = qx + (l as i32 & 1);
@@ -219,7 +217,7 @@ fn quads<FS: FragmentShader, const M: u8>(
                 mask
             };
             if mask != 0 {
-                shade_quad::<FS, M>(fs, be, prim, tile, qx, qy, mask, &e0, &e2, stats);
+                shade_quad::<FS, M>(fs, be, prim, tile, qx, qy, mask, ev[0], ev[2], stats);
             }
             for i in 0..3 {
                 ev[i] += 2 * step_x[i];
@@ -300,6 +298,18 @@ fn early_tests<const M: u8>(
     keys: &[u32; 4],
     stats: &mut RasterStats,
 ) -> u8 {
+    if M & STENCIL == 0 {
+        // Depth only: the quad's four stored keys tested together.
+        let base = lane_index(tile, qx, qy, 0);
+        let (true, Some(dc), Some(d)) = (M & DEPTH != 0, &be.depth, tile.depth.as_deref()) else {
+            return coverage;
+        };
+        let t = TILE_SIZE as usize;
+        let stored = [d[base], d[base + 1], d[base + t], d[base + t + 1]];
+        let live = coverage & depth_quad(dc.compare, keys, &stored);
+        stats.depth_failed += (coverage & !live).count_ones() as u64;
+        return live;
+    }
     let mut live = coverage;
     for (l, &key) in keys.iter().enumerate() {
         if live & (1 << l) != 0
@@ -322,13 +332,13 @@ fn shade_quad<FS: FragmentShader, const M: u8>(
     qx: i32,
     qy: i32,
     coverage: u8,
-    e_ab: &[i64; 4],
-    e_ca: &[i64; 4],
+    e_ab: i64,
+    e_ca: i64,
     stats: &mut RasterStats,
 ) {
     stats.quads += 1;
     stats.fragments_covered += coverage.count_ones() as u64;
-    let prep = prepare::<_, M>(be, prim, e_ab[0], e_ca[0]);
+    let prep = prepare::<_, M>(be, prim, e_ab, e_ca);
     // Early tests, before any interpolation: decide which lanes are shaded.
     let mut live = coverage;
     if be.early && M & (DEPTH | STENCIL) != 0 {
@@ -371,8 +381,11 @@ fn shade_block<FS: FragmentShader, const M: u8>(
     tile: &mut TileTargets,
     bx: i32,
     by: i32,
-    stats: &mut RasterStats,
+    stats_out: &mut RasterStats,
 ) {
+    // The block's counters in a local copy (kept in registers), added once at the end.
+    let mut local = RasterStats::default();
+    let stats = &mut local;
     const W: usize = BLOCK as usize;
     const ROW: usize = W / 2;
     let e = &prim.edges;
@@ -475,6 +488,7 @@ fn shade_block<FS: FragmentShader, const M: u8>(
             );
         }
     }
+    stats_out.add(stats);
 }
 
 /// The four lanes of quad `q` from a block's quad-major array.
@@ -532,6 +546,36 @@ fn depth_block(
     }
 }
 
+/// The depth test of a quad's four keys against the stored ones (both in lane order):
+/// the passing lanes.
+#[inline(always)]
+fn depth_quad(f: CompareFunction, keys: &[u32; 4], stored: &[u32; 4]) -> u8 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use keys4::{eq, gt_unsigned, lt_unsigned, mask, not};
+        let n = bytemuck::cast::<[u32; 4], std::arch::x86_64::__m128i>(*keys);
+        let s = bytemuck::cast::<[u32; 4], std::arch::x86_64::__m128i>(*stored);
+        match f {
+            CompareFunction::Never => 0,
+            CompareFunction::Less => mask(lt_unsigned(n, s)),
+            CompareFunction::LessEqual => mask(not(gt_unsigned(n, s))),
+            CompareFunction::Greater => mask(gt_unsigned(n, s)),
+            CompareFunction::GreaterEqual => mask(not(lt_unsigned(n, s))),
+            CompareFunction::Equal => mask(eq(n, s)),
+            CompareFunction::NotEqual => mask(not(eq(n, s))),
+            CompareFunction::Always => 0xF,
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let mut pass = 0u8;
+        for (l, (&n, &s)) in keys.iter().zip(stored).enumerate() {
+            pass |= (f.test(n, s) as u8) << l;
+        }
+        pass
+    }
+}
+
 /// The block depth test four keys at a time in SSE2 registers (part of the x86-64 baseline):
 /// one comparison, one select and one mask extraction per four pixels.
 #[cfg(target_arch = "x86_64")]
@@ -557,6 +601,12 @@ mod keys4 {
     #[inline(always)]
     pub fn eq(n: __m128i, s: __m128i) -> __m128i {
         unsafe { _mm_cmpeq_epi32(n, s) }
+    }
+
+    /// The lanes of a mask as bits 0..4.
+    #[inline(always)]
+    pub fn mask(m: __m128i) -> u8 {
+        unsafe { _mm_movemask_ps(_mm_castsi128_ps(m)) as u8 }
     }
 
     /// The complement of a lane mask.
@@ -616,7 +666,7 @@ mod keys4 {
                 let q = 4 * r + k;
                 let n = load(&keys[4 * q..4 * q + 4]);
                 let m = pass(n, s);
-                live |= (unsafe { _mm_movemask_ps(_mm_castsi128_ps(m)) } as u64) << (4 * q);
+                live |= (mask(m) as u64) << (4 * q);
                 *o = unsafe { _mm_or_si128(_mm_and_si128(m, n), _mm_andnot_si128(m, s)) };
             }
             if write {
@@ -720,14 +770,18 @@ fn shade_lanes<FS: FragmentShader, const M: u8>(
     };
 
     stats.fragments_shaded += live.count_ones() as u64;
-    let (mut discarded, mut written) = (0u64, 0u64);
     let outs = fs.shade_quad(&quad, live);
+    let quad_idx = lane_index(tile, qx, qy, 0);
+    if M & STENCIL == 0 && !FS::WRITES_DEPTH && (be.early || M & DEPTH == 0) {
+        merge_quad_tested::<FS, M>(be, tile, quad_idx, live, &outs, &keys, depth_written, stats);
+        return;
+    }
+    let (mut discarded, mut written) = (0u64, 0u64);
     // The inline RGBA8 paths merge the quad's four pixels together after the lane loop:
     // the lanes that reach the target, and their colours (blended for BLEND_RGBA8).
     let rgba8 = M & (FAST_RGBA8 | BLEND_RGBA8) != 0;
     let mut colors = [Vec4::ZERO; 4];
     let mut reached = 0u8;
-    let quad_idx = lane_index(tile, qx, qy, 0);
     let dst = if M & BLEND_RGBA8 != 0 {
         rgba8_quad_to_f32(load_rgba8_quad(tile.colors[0], quad_idx))
     } else {
@@ -782,52 +836,133 @@ fn shade_lanes<FS: FragmentShader, const M: u8>(
         if M & BLEND_RGBA8 != 0 {
             let tc = &be.targets[0];
             if let Some(b) = &tc.blend {
-                let dst = dst[l];
-                let src = out.color(0).clamp(Vec4::ZERO, Vec4::ONE);
-                colors[l] = if be.alpha_over {
-                    // blend() with SrcAlpha / OneMinusSrcAlpha / Add on both: the same
-                    // operations, without the lookups.
-                    src * Vec4::splat(src.w) + dst * Vec4::splat(1.0 - src.w)
-                } else {
-                    blend(b, src, dst, tc.constant)
-                };
+                colors[l] = blend_rgba8(be, b, tc, out.color(0), dst[l]);
                 reached |= 1 << l;
             }
             continue;
         }
-        let n = FS::Output::TARGETS.min(be.targets.len());
-        for t in 0..n {
-            let tc = &be.targets[t];
-            if tc.mask == 0 {
-                continue;
-            }
-            let bpp = tc.format.bytes_per_pixel();
-            let px = &mut tile.colors[t][idx * bpp..idx * bpp + bpp];
-            let mut src = out.color(t);
-            if tc.format.is_normalized() {
-                src = src.clamp(Vec4::ZERO, Vec4::ONE);
-            }
-            let result = match &tc.blend {
-                None if tc.mask == 15 => src,
-                None => apply_write_mask(tc.mask, src, tc.format.decode(px)),
-                Some(b) => {
-                    let dst = tc.format.decode(px);
-                    let r = blend(b, src, dst, tc.constant);
-                    if tc.mask == 15 {
-                        r
-                    } else {
-                        apply_write_mask(tc.mask, r, dst)
-                    }
-                }
-            };
-            tc.format.encode(result, px);
-        }
+        write_targets::<FS>(be, tile, idx, &out);
     }
     if rgba8 && reached != 0 {
         store_rgba8_quad(tile.colors[0], quad_idx, unorm8x4_quad(colors), reached);
     }
     stats.fragments_discarded += discarded;
     stats.fragments_written += written;
+}
+
+/// The merge of a quad whose stencil and depth tests are already done (early tests, or no
+/// depth-stencil state) and whose shader writes no depth: every live lane the shader kept
+/// reaches the targets. The same writes as the lane loop of [`shade_lanes`], done for the
+/// quad at once: the depth keys of the kept lanes (unless the block test stored them), then
+/// the colours.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn merge_quad_tested<FS: FragmentShader, const M: u8>(
+    be: &BackEnd,
+    tile: &mut TileTargets,
+    quad_idx: usize,
+    live: u8,
+    outs: &[Option<FS::Output>; 4],
+    keys: &[u32; 4],
+    depth_written: bool,
+    stats: &mut RasterStats,
+) {
+    let mut kept = 0u8;
+    for (l, o) in outs.iter().enumerate() {
+        kept |= (o.is_some() as u8) << l;
+    }
+    let kept = kept & live;
+    stats.fragments_discarded += (live & !kept).count_ones() as u64;
+    stats.fragments_written += kept.count_ones() as u64;
+    if kept == 0 {
+        return;
+    }
+    let t = TILE_SIZE as usize;
+    let at = |l: usize| quad_idx + (l >> 1) * t + (l & 1);
+    if M & DEPTH != 0 && !depth_written {
+        if let (Some(dc), Some(d)) = (&be.depth, tile.depth.as_deref_mut()) {
+            if dc.write {
+                for (l, &key) in keys.iter().enumerate() {
+                    if kept & (1 << l) != 0 {
+                        d[at(l)] = key;
+                    }
+                }
+            }
+        }
+    }
+    let color = |l: usize| outs[l].map_or(Vec4::ZERO, |o| o.color(0));
+    if M & FAST_RGBA8 != 0 {
+        let colors = crate::map4([0, 1, 2, 3], color);
+        store_rgba8_quad(tile.colors[0], quad_idx, unorm8x4_quad(colors), kept);
+    } else if M & BLEND_RGBA8 != 0 {
+        let tc = &be.targets[0];
+        if let Some(b) = &tc.blend {
+            let dst = rgba8_quad_to_f32(load_rgba8_quad(tile.colors[0], quad_idx));
+            let mut colors = [Vec4::ZERO; 4];
+            for (l, c) in colors.iter_mut().enumerate() {
+                *c = blend_rgba8(be, b, tc, color(l), dst[l]);
+            }
+            store_rgba8_quad(tile.colors[0], quad_idx, unorm8x4_quad(colors), kept);
+        }
+    } else {
+        for (l, o) in outs.iter().enumerate() {
+            if let (true, Some(out)) = (kept & (1 << l) != 0, o) {
+                write_targets::<FS>(be, tile, at(l), out);
+            }
+        }
+    }
+}
+
+/// The inline RGBA8 blend of `src` over the decoded destination `dst`: [`blend`], without
+/// its factor lookups for [`BlendState::ALPHA`].
+#[inline(always)]
+fn blend_rgba8(be: &BackEnd, b: &BlendState, tc: &TargetCtx, src: Vec4, dst: Vec4) -> Vec4 {
+    let src = src.clamp(Vec4::ZERO, Vec4::ONE);
+    if be.alpha_over {
+        // blend() with SrcAlpha / OneMinusSrcAlpha / Add on both: the same operations,
+        // without the lookups.
+        src * Vec4::splat(src.w) + dst * Vec4::splat(1.0 - src.w)
+    } else {
+        blend(b, src, dst, tc.constant)
+    }
+}
+
+/// Blends (where enabled), masks and encodes one fragment's colours into every bound
+/// target at pixel `idx` of the tile.
+#[inline(always)]
+fn write_targets<FS: FragmentShader>(
+    be: &BackEnd,
+    tile: &mut TileTargets,
+    idx: usize,
+    out: &FS::Output,
+) {
+    let n = FS::Output::TARGETS.min(be.targets.len());
+    for t in 0..n {
+        let tc = &be.targets[t];
+        if tc.mask == 0 {
+            continue;
+        }
+        let bpp = tc.format.bytes_per_pixel();
+        let px = &mut tile.colors[t][idx * bpp..idx * bpp + bpp];
+        let mut src = out.color(t);
+        if tc.format.is_normalized() {
+            src = src.clamp(Vec4::ZERO, Vec4::ONE);
+        }
+        let result = match &tc.blend {
+            None if tc.mask == 15 => src,
+            None => apply_write_mask(tc.mask, src, tc.format.decode(px)),
+            Some(b) => {
+                let dst = tc.format.decode(px);
+                let r = blend(b, src, dst, tc.constant);
+                if tc.mask == 15 {
+                    r
+                } else {
+                    apply_write_mask(tc.mask, r, dst)
+                }
+            }
+        };
+        tc.format.encode(result, px);
+    }
 }
 
 /// Byte offsets in a tile's RGBA8 colour slice of a quad's two pixel pairs (lanes 0-1 and
@@ -856,6 +991,13 @@ fn load_rgba8_quad(color: &[u8], idx: usize) -> [u32; 4] {
 /// mask is one 8-byte store.
 #[inline(always)]
 fn store_rgba8_quad(color: &mut [u8], idx: usize, px: [u32; 4], mask: u8) {
+    if mask == 0xF {
+        for (pair, at) in rgba8_quad_rows(idx).into_iter().enumerate() {
+            let w = px[2 * pair] as u64 | (px[2 * pair + 1] as u64) << 32;
+            color[at..at + 8].copy_from_slice(&w.to_le_bytes());
+        }
+        return;
+    }
     for (pair, at) in rgba8_quad_rows(idx).into_iter().enumerate() {
         let m = (mask >> (2 * pair)) & 3;
         let (a, b) = (px[2 * pair], px[2 * pair + 1]);

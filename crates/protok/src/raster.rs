@@ -282,7 +282,13 @@ fn window_depth<V>(be: &BackEnd, prim: &RasterPrim<V>, lb: f32, lc: f32) -> f32 
 #[inline(always)]
 fn lane_index(tile: &TileTargets, qx: i32, qy: i32, l: usize) -> usize {
     let base = ((qy - tile.y0) as usize) * TILE_SIZE as usize + (qx - tile.x0) as usize;
-    base + (l >> 1) * TILE_SIZE as usize + (l & 1)
+    base + lane_offset(l)
+}
+
+/// What lane `l` of a quad adds to the tile index of its lane 0.
+#[inline(always)]
+fn lane_offset(l: usize) -> usize {
+    (l >> 1) * TILE_SIZE as usize + (l & 1)
 }
 
 /// The early stencil and depth tests of the lanes in `coverage`: the lanes that stay live.
@@ -304,8 +310,7 @@ fn early_tests<const M: u8>(
         let (true, Some(dc), Some(d)) = (M & DEPTH != 0, &be.depth, tile.depth.as_deref()) else {
             return coverage;
         };
-        let t = TILE_SIZE as usize;
-        let stored = [d[base], d[base + 1], d[base + t], d[base + t + 1]];
+        let stored = crate::map4([0, 1, 2, 3], |l| d[base + lane_offset(l)]);
         let live = coverage & depth_quad(dc.compare, keys, &stored);
         stats.depth_failed += (coverage & !live).count_ones() as u64;
         return live;
@@ -877,8 +882,7 @@ fn merge_quad_tested<FS: FragmentShader, const M: u8>(
     if kept == 0 {
         return;
     }
-    let t = TILE_SIZE as usize;
-    let at = |l: usize| quad_idx + (l >> 1) * t + (l & 1);
+    let at = |l: usize| quad_idx + lane_offset(l);
     if M & DEPTH != 0 && !depth_written {
         if let (Some(dc), Some(d)) = (&be.depth, tile.depth.as_deref_mut()) {
             if dc.write {

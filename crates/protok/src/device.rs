@@ -9,13 +9,14 @@
 use crate::clip::{ClipPlanes, ClipVertex};
 use crate::error::{Error, Result};
 use crate::geometry::{strips_to_list, GeometryEmitter, GeometryInput, GeometryShader};
-use crate::input::{assemble, main_vertices, Assembled, Draw};
+use crate::input::{assemble_reusing, main_vertices, Assembled, Draw};
 use crate::limits::Limits;
 use crate::pipeline::{Pipeline, PrimitiveKind, Viewport, MAX_CLIP_DISTANCES, MAX_COLOR_TARGETS};
 use crate::raster::{
     rasterize, tile_origin, BackEnd, DepthCtx, RasterStats, TargetCtx, TileTargets,
 };
 use crate::resources::target::{ColorTarget, DepthStencilTarget, TileGrid, TILE_PIXELS};
+use crate::reuse::{capacity_bytes, BufferCache};
 use crate::setup::{bin, RasterPrim, SetupState, WindowVertex};
 use crate::shader::{FragmentShader, VertexOutput, VertexShader};
 use crate::stream::{StreamOutput, StreamStats};
@@ -173,6 +174,8 @@ pub struct Device {
     pool: rayon::ThreadPool,
     limits: Limits,
     portable: bool,
+    /// Working buffers of earlier draws, for the next ones (see [`crate::reuse`]).
+    buffers: BufferCache,
 }
 
 impl Device {
@@ -190,6 +193,7 @@ impl Device {
             pool,
             limits: Limits::DEFAULT,
             portable: false,
+            buffers: BufferCache::default(),
         })
     }
 
@@ -234,6 +238,62 @@ impl Device {
     /// The caps every draw is checked against.
     pub fn limits(&self) -> &Limits {
         &self.limits
+    }
+
+    /// Frees the working buffers the device keeps from earlier draws.
+    ///
+    /// A draw's large buffers (its shaded vertices and set-up primitives) are kept, emptied,
+    /// for the next draw of the same vertex and varying types, so that a steady stream of
+    /// draws allocates nothing and faults in no fresh pages. At most
+    /// [`reuse::KEEP_BYTES`](crate::reuse::KEEP_BYTES) bytes in
+    /// [`reuse::KEEP_SLOTS`](crate::reuse::KEEP_SLOTS) buffers are kept, the oldest freed
+    /// first; this frees them now (a long-lived device after one huge draw, say). Frames
+    /// are the same bits either way.
+    ///
+    /// ```
+    /// use protok::*;
+    /// use protok::glam::Vec4;
+    ///
+    /// #[derive(Clone, Copy, Default, Varyings)]
+    /// struct Nothing {}
+    /// struct Pass;
+    /// impl VertexShader for Pass {
+    ///     type Vertex = Vec4;
+    ///     type Varyings = Nothing;
+    ///     fn shade(&self, v: &Vec4, _: VertexIds) -> VertexOutput<Nothing> {
+    ///         VertexOutput::new(*v, Nothing {})
+    ///     }
+    /// }
+    /// struct White;
+    /// impl FragmentShader for White {
+    ///     type Varyings = Nothing;
+    ///     type Output = Vec4;
+    ///     fn shade(&self, _: &Fragment<Nothing>) -> Option<Vec4> { Some(Vec4::ONE) }
+    /// }
+    ///
+    /// let device = Device::new(1)?;
+    /// let mut image = ColorTarget::new(16, 16, ColorFormat::Rgba8Unorm)?;
+    /// let tri = [Vec4::new(-1.0, -1.0, 0.0, 1.0), Vec4::new(3.0, -1.0, 0.0, 1.0), Vec4::new(-1.0, 3.0, 0.0, 1.0)];
+    /// let draw = |image: &mut ColorTarget| {
+    ///     let mut targets = RenderTargets::new().color(image);
+    ///     device.draw(&mut targets, &Pipeline::default(), &Pass, &White, &Draw::new(&tri))
+    /// };
+    /// draw(&mut image)?;
+    /// assert!(device.kept_buffer_bytes() > 0);
+    /// device.release_buffers();
+    /// assert_eq!(device.kept_buffer_bytes(), 0);
+    /// draw(&mut image)?; // this draw allocates afresh, and draws the same pixels
+    /// assert_eq!(image.pixel(8, 8), Vec4::ONE);
+    /// # Ok::<(), protok::Error>(())
+    /// ```
+    pub fn release_buffers(&self) {
+        self.buffers.clear();
+    }
+
+    /// Bytes of buffer capacity kept from earlier draws (see
+    /// [`release_buffers`](Self::release_buffers)).
+    pub fn kept_buffer_bytes(&self) -> usize {
+        self.buffers.bytes()
     }
 
     /// Number of worker threads.
@@ -449,9 +509,10 @@ impl Device {
         }
         self.check_limits(draw)?;
         // On the device's pool: a large indexed list is assembled in parallel chunks.
-        let asm = self
-            .pool
-            .install(|| assemble(draw, pipeline.topology, pipeline.primitive_restart))?;
+        let ids = self.buffers.take();
+        let asm = self.pool.install(|| {
+            assemble_reusing(draw, pipeline.topology, pipeline.primitive_restart, ids)
+        })?;
         let mut stats = DrawStats::default();
         if asm.is_empty() || draw.instance_count == 0 {
             return Ok(stats);
@@ -481,7 +542,7 @@ impl Device {
             },
             stream,
             stream_stopped: false,
-            prim_pool: Vec::new(),
+            prim_pool: self.buffers.take(),
             stats: &mut stats,
         };
         // Shaded vertices carry clip distances only when the draw uses them (smaller
@@ -491,6 +552,14 @@ impl Device {
         } else {
             self.run_instances::<VS, G, FS, 0>(vs, geometry, &mut run);
         }
+        let pool = std::mem::take(&mut run.prim_pool);
+        let bytes = pool.iter().map(capacity_bytes).sum();
+        self.buffers.put(pool, bytes);
+        drop(run);
+        let mut ids = asm.ids;
+        ids.clear();
+        let bytes = capacity_bytes(&ids);
+        self.buffers.put(ids, bytes);
         Ok(stats)
     }
 
@@ -509,7 +578,7 @@ impl Device {
         let asm = run.asm;
         let nprims = asm.len();
         let group = (VERTEX_BUDGET / run.span).max(1) as u32;
-        let mut shaded: Vec<ClipVertex<VS::Varyings, D>> = Vec::new();
+        let mut shaded: Vec<ClipVertex<VS::Varyings, D>> = self.buffers.take();
         let mut inst = 0u32;
         let draw = run.draw;
         // Input primitives per batch and per front-end chunk, smaller when a geometry
@@ -556,6 +625,9 @@ impl Device {
             }
             inst += n_inst;
         }
+        shaded.clear();
+        let bytes = capacity_bytes(&shaded);
+        self.buffers.put(shaded, bytes);
     }
 
     /// Front end then stream output then back end for input primitives `range` of the

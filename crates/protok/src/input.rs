@@ -152,6 +152,17 @@ pub fn stride_of(t: Topology) -> usize {
 /// a primitive at the end of the stream (or before a restart) are ignored, as in OpenGL and
 /// Vulkan.
 pub fn assemble<V>(draw: &Draw<V>, topology: Topology, restart: bool) -> Result<Assembled> {
+    assemble_reusing(draw, topology, restart, Vec::new())
+}
+
+/// [`assemble`], writing the ids into `buffer`'s allocation where it is large enough (a
+/// buffer an earlier draw kept): the same result.
+pub(crate) fn assemble_reusing<V>(
+    draw: &Draw<V>,
+    topology: Topology,
+    restart: bool,
+    mut buffer: Vec<u32>,
+) -> Result<Assembled> {
     let nverts = draw.vertices.len();
     let stride = stride_of(topology);
     let mut out = Assembled {
@@ -161,7 +172,8 @@ pub fn assemble<V>(draw: &Draw<V>, topology: Topology, restart: bool) -> Result<
         max_id: 0,
     };
     // The stream of vertex ids, split at restarts.
-    let mut segment: Vec<u32> = Vec::new();
+    buffer.clear();
+    let mut segment: Vec<u32> = buffer;
     let flush = |seg: &mut Vec<u32>, out: &mut Assembled| {
         if out.ids.is_empty() && is_list(topology) {
             // A list's ids are its stream: move it instead of copying (the common case of a
@@ -224,9 +236,10 @@ pub fn assemble<V>(draw: &Draw<V>, topology: Topology, restart: bool) -> Result<
                     restart,
                     stride,
                 };
+                let ids = std::mem::take(&mut segment);
                 let par = match ix {
-                    Indices::U16(x) => list_ids(&x[first..end], &list),
-                    Indices::U32(x) => list_ids(&x[first..end], &list),
+                    Indices::U16(x) => list_ids(&x[first..end], &list, ids),
+                    Indices::U32(x) => list_ids(&x[first..end], &list, ids),
                 };
                 if let Some(r) = par {
                     return r;
@@ -290,6 +303,7 @@ struct ListDraw {
 fn list_ids<T: Copy + Into<u32> + Sync + RestartValue>(
     src: &[T],
     draw: &ListDraw,
+    mut ids: Vec<u32>,
 ) -> Option<Result<Assembled>> {
     use rayon::prelude::*;
     let &ListDraw {
@@ -349,9 +363,9 @@ fn list_ids<T: Copy + Into<u32> + Sync + RestartValue>(
             }
         }
     }
-    // Then the kept ids, written in parallel straight into the new vector (no zero fill on
-    // the calling thread first). `keep` is at least PARALLEL_IDS - 2, so the range is set.
-    let mut ids = Vec::new();
+    // Then the kept ids, written in parallel straight into `ids` (no zero fill on the
+    // calling thread first; its allocation is reused where large enough). `keep` is at
+    // least PARALLEL_IDS - 2, so the range is set.
     src[..keep]
         .par_iter()
         .with_min_len(IDS_CHUNK)

@@ -82,6 +82,7 @@ pub mod merge;
 pub mod pipeline;
 pub mod raster;
 pub mod resources;
+pub mod reuse;
 pub mod setup;
 pub mod shader;
 pub mod stream;

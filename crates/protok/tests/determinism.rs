@@ -44,6 +44,20 @@ fn scene(seed: u64, n: usize) -> Vec<Vert> {
 }
 
 fn render(threads: usize, verts: &[Vert], w: u32, h: u32, instances: u32) -> Frame {
+    let device = Device::new(threads).unwrap();
+    assert_eq!(device.threads(), threads);
+    render_on(&device, verts, None, w, h, instances)
+}
+
+/// [`render`] on `device`, indexed by `indices` where given.
+fn render_on(
+    device: &Device,
+    verts: &[Vert],
+    indices: Option<&[u32]>,
+    w: u32,
+    h: u32,
+    instances: u32,
+) -> Frame {
     /// Offsets each instance a little, so instances overlap.
     struct Inst;
     impl VertexShader for Inst {
@@ -54,8 +68,6 @@ fn render(threads: usize, verts: &[Vert], w: u32, h: u32, instances: u32) -> Fra
             VertexOutput::new(v.pos + Vec4::new(d, -d, 0.0, 0.0) * v.pos.w, v.attr)
         }
     }
-    let device = Device::new(threads).unwrap();
-    assert_eq!(device.threads(), threads);
     let mut ct = ColorTarget::new(w, h, ColorFormat::Rgba8Unorm).unwrap();
     let mut hdr = ColorTarget::new(w, h, ColorFormat::Rgba16Float).unwrap();
     let mut ds = DepthStencilTarget::new(w, h, DepthFormat::D24UnormS8Uint).unwrap();
@@ -85,7 +97,11 @@ fn render(threads: usize, verts: &[Vert], w: u32, h: u32, instances: u32) -> Fra
             &p,
             &Inst,
             &Interp2,
-            &Draw::new(verts).instances(instances),
+            &match indices {
+                Some(ix) => Draw::new(verts).indexed(Indices::U32(ix)),
+                None => Draw::new(verts),
+            }
+            .instances(instances),
         )
         .unwrap();
     let depth = ds.read_depth().iter().map(|d| d.to_bits()).collect();
@@ -109,6 +125,21 @@ impl FragmentShader for Interp2 {
     }
 }
 
+/// The two frames are the same bits, counters included.
+fn assert_same_frame(f: &Frame, base: &Frame, what: &str) {
+    assert_eq!(f.stats, base.stats, "{what}: stats");
+    assert!(f.rgba == base.rgba, "{what}: colour differs");
+    assert!(
+        f.float
+            .iter()
+            .zip(&base.float)
+            .all(|(a, b)| a.to_array().map(f32::to_bits) == b.to_array().map(f32::to_bits)),
+        "{what}: float target differs"
+    );
+    assert!(f.depth == base.depth, "{what}: depth differs");
+    assert!(f.stencil == base.stencil, "{what}: stencil differs");
+}
+
 fn check_same(verts: &[Vert], w: u32, h: u32, instances: u32) {
     let base = render(1, verts, w, h, instances);
     // The scene must exercise the pipeline: most pixels written, depth and blending at work.
@@ -121,20 +152,37 @@ fn check_same(verts: &[Vert], w: u32, h: u32, instances: u32) {
     assert!(base.stencil.iter().any(|&s| s > 2));
     for threads in [2, 4, 8] {
         let f = render(threads, verts, w, h, instances);
-        assert_eq!(f.stats, base.stats, "{threads} threads: stats");
-        assert!(f.rgba == base.rgba, "{threads} threads: colour differs");
-        assert!(
-            f.float
-                .iter()
-                .zip(&base.float)
-                .all(|(a, b)| a.to_array().map(f32::to_bits) == b.to_array().map(f32::to_bits)),
-            "{threads} threads: float target differs"
-        );
-        assert!(f.depth == base.depth, "{threads} threads: depth differs");
-        assert!(
-            f.stencil == base.stencil,
-            "{threads} threads: stencil differs"
-        );
+        assert_same_frame(&f, &base, &format!("{threads} threads"));
+    }
+}
+
+/// A device keeps its working buffers from draw to draw (shaded vertices, set-up primitives,
+/// vertex ids): whatever a larger or different earlier draw left in them never reaches a
+/// frame. Each draw of a sequence on one device equals the same draw on a new device.
+#[test]
+fn buffers_kept_from_earlier_draws_do_not_change_a_frame() {
+    let (w, h) = (160, 96);
+    // 25,000 triangles: several front-end chunks, and enough ids for the parallel assembly
+    // of indexed lists; reversed indices draw them in another order.
+    let big = scene(11, 25_000);
+    let small = scene(12, 300);
+    let reversed: Vec<u32> = (0..big.len() as u32).rev().collect();
+    let small_reversed: Vec<u32> = (0..small.len() as u32).rev().collect();
+    let draws: [(&[Vert], Option<&[u32]>, u32); 5] = [
+        (&big, Some(&reversed), 1),
+        (&small, None, 1),
+        (&big, None, 3),
+        (&big, Some(&reversed), 1),
+        (&small, Some(&small_reversed), 2),
+    ];
+    for threads in [1, 2] {
+        let device = Device::new(threads).unwrap();
+        for (k, &(verts, ix, inst)) in draws.iter().enumerate() {
+            let f = render_on(&device, verts, ix, w, h, inst);
+            assert!(device.kept_buffer_bytes() > 0);
+            let fresh = render_on(&Device::new(threads).unwrap(), verts, ix, w, h, inst);
+            assert_same_frame(&f, &fresh, &format!("{threads} threads, draw {k}"));
+        }
     }
 }
 

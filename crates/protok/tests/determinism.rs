@@ -161,6 +161,8 @@ fn check_same(verts: &[Vert], w: u32, h: u32, instances: u32) {
 /// frame. Each draw of a sequence on one device equals the same draw on a new device.
 #[test]
 fn buffers_kept_from_earlier_draws_do_not_change_a_frame() {
+    /// Vertices, indices where indexed, instances.
+    type DrawCase<'a> = (&'a [Vert], Option<&'a [u32]>, u32);
     let (w, h) = (160, 96);
     // 25,000 triangles: several front-end chunks, and enough ids for the parallel assembly
     // of indexed lists; reversed indices draw them in another order.
@@ -168,7 +170,7 @@ fn buffers_kept_from_earlier_draws_do_not_change_a_frame() {
     let small = scene(12, 300);
     let reversed: Vec<u32> = (0..big.len() as u32).rev().collect();
     let small_reversed: Vec<u32> = (0..small.len() as u32).rev().collect();
-    let draws: [(&[Vert], Option<&[u32]>, u32); 5] = [
+    let draws: [DrawCase; 5] = [
         (&big, Some(&reversed), 1),
         (&small, None, 1),
         (&big, None, 3),

@@ -242,9 +242,9 @@ impl Device {
 
     /// Frees the working buffers the device keeps from earlier draws.
     ///
-    /// A draw's large buffers (its shaded vertices and set-up primitives) are kept, emptied,
-    /// for the next draw of the same vertex and varying types, so that a steady stream of
-    /// draws allocates nothing and faults in no fresh pages. At most
+    /// A draw's large buffers (its vertex ids, shaded vertices and set-up primitives) are
+    /// kept, emptied, for the next draw of the same vertex and varying types, so that a
+    /// steady stream of draws allocates nothing and faults in no fresh pages. At most
     /// [`reuse::KEEP_BYTES`](crate::reuse::KEEP_BYTES) bytes in
     /// [`reuse::KEEP_SLOTS`](crate::reuse::KEEP_SLOTS) buffers are kept, the oldest freed
     /// first; this frees them now (a long-lived device after one huge draw, say). Frames
@@ -515,6 +515,7 @@ impl Device {
         })?;
         let mut stats = DrawStats::default();
         if asm.is_empty() || draw.instance_count == 0 {
+            self.buffers.put_vec(asm.ids);
             return Ok(stats);
         }
         let span = (asm.max_id - asm.min_id) as usize + 1;
@@ -552,14 +553,12 @@ impl Device {
         } else {
             self.run_instances::<VS, G, FS, 0>(vs, geometry, &mut run);
         }
+        // The primitive buffers are emptied as each batch ends (`recycle`).
         let pool = std::mem::take(&mut run.prim_pool);
         let bytes = pool.iter().map(capacity_bytes).sum();
         self.buffers.put(pool, bytes);
         drop(run);
-        let mut ids = asm.ids;
-        ids.clear();
-        let bytes = capacity_bytes(&ids);
-        self.buffers.put(ids, bytes);
+        self.buffers.put_vec(asm.ids);
         Ok(stats)
     }
 
@@ -625,9 +624,7 @@ impl Device {
             }
             inst += n_inst;
         }
-        shaded.clear();
-        let bytes = capacity_bytes(&shaded);
-        self.buffers.put(shaded, bytes);
+        self.buffers.put_vec(shaded);
     }
 
     /// Front end then stream output then back end for input primitives `range` of the

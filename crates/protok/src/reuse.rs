@@ -11,7 +11,7 @@
 //! frees them all.
 
 use std::any::Any;
-use std::sync::Mutex;
+use std::sync::{Mutex, MutexGuard};
 
 /// At most this many buffers are kept.
 pub const KEEP_SLOTS: usize = 16;
@@ -31,10 +31,15 @@ pub(crate) struct BufferCache {
 }
 
 impl BufferCache {
+    /// The kept buffers (a panic elsewhere while they were locked leaves them usable).
+    fn slots(&self) -> MutexGuard<'_, Vec<Slot>> {
+        self.slots.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
     /// A kept buffer of type `T`, or a new (empty) one.
     pub(crate) fn take<T: Any + Send + Default>(&self) -> T {
-        let mut slots = self.slots.lock().unwrap_or_else(|e| e.into_inner());
-        let Some(i) = slots.iter().position(|s| s.value.is::<T>()) else {
+        let mut slots = self.slots();
+        let Some(i) = position_of::<T>(&slots) else {
             return T::default();
         };
         let slot = slots.remove(i);
@@ -50,8 +55,8 @@ impl BufferCache {
             return;
         }
         let mut freed = Vec::new();
-        let mut slots = self.slots.lock().unwrap_or_else(|e| e.into_inner());
-        if let Some(i) = slots.iter().position(|s| s.value.is::<T>()) {
+        let mut slots = self.slots();
+        if let Some(i) = position_of::<T>(&slots) {
             freed.push(slots.remove(i));
         }
         slots.push(Slot {
@@ -69,17 +74,28 @@ impl BufferCache {
         drop(freed);
     }
 
+    /// [`put`](Self::put) of a vector, emptied first, with its capacity as its bytes.
+    pub(crate) fn put_vec<T: Any + Send>(&self, mut v: Vec<T>) {
+        v.clear();
+        let bytes = capacity_bytes(&v);
+        self.put(v, bytes);
+    }
+
     /// Frees every kept buffer.
     pub(crate) fn clear(&self) {
-        let freed = std::mem::take(&mut *self.slots.lock().unwrap_or_else(|e| e.into_inner()));
+        let freed = std::mem::take(&mut *self.slots());
         drop(freed);
     }
 
     /// Bytes of capacity kept.
     pub(crate) fn bytes(&self) -> usize {
-        let slots = self.slots.lock().unwrap_or_else(|e| e.into_inner());
-        slots.iter().map(|s| s.bytes).sum()
+        self.slots().iter().map(|s| s.bytes).sum()
     }
+}
+
+/// Where the kept buffer of type `T` is.
+fn position_of<T: Any>(slots: &[Slot]) -> Option<usize> {
+    slots.iter().position(|s| s.value.is::<T>())
 }
 
 /// Bytes of capacity of a vector.

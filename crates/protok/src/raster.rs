@@ -468,16 +468,56 @@ fn shade_block<FS: FragmentShader, const M: u8>(
             }
         }
     }
+    let prep_of = |q: usize| {
+        let (l_b, l_c) = (lanes(&lb, q), lanes(&lc, q));
+        QuadPrep {
+            lin: std::array::from_fn(|l| (l_b[l], l_c[l])),
+            depth: lanes(&depth, q),
+            keys: lanes(&keys, q),
+        }
+    };
+    if tested_merge::<FS, M>(be) && M & FAST_RGBA8 != 0 {
+        // The quads are shaded and their colours packed first; the merge then runs once for
+        // the block.
+        let mut packed = [[0u32; 4]; BLOCK_PIXELS / 4];
+        let mut kept = 0u64;
+        for (q, px) in packed.iter_mut().enumerate() {
+            let m = ((live >> (4 * q)) & 0xF) as u8;
+            if m != 0 {
+                let (qx, qy) = quad_at(q);
+                let quad = build_quad::<FS>(be, prim, qx, qy, 0xF, &prep_of(q));
+                let outs = fs.shade_quad(&quad, m);
+                let mut k = 0u8;
+                let mut colors = [Vec4::ZERO; 4];
+                for (l, o) in outs.iter().enumerate() {
+                    if let Some(o) = o {
+                        colors[l] = o.color(0);
+                        k |= 1 << l;
+                    }
+                }
+                *px = unorm8x4_quad(colors);
+                kept |= ((k & m) as u64) << (4 * q);
+            }
+        }
+        merge_block_rgba8::<M>(
+            be,
+            tile,
+            origin,
+            live,
+            kept,
+            &packed,
+            &keys,
+            depth_written,
+            stats,
+        );
+        stats_out.add(stats);
+        return;
+    }
     for q in 0..BLOCK_PIXELS / 4 {
         let m = ((live >> (4 * q)) & 0xF) as u8;
         if m != 0 {
             let (qx, qy) = quad_at(q);
-            let (l_b, l_c) = (lanes(&lb, q), lanes(&lc, q));
-            let prep = QuadPrep {
-                lin: std::array::from_fn(|l| (l_b[l], l_c[l])),
-                depth: lanes(&depth, q),
-                keys: lanes(&keys, q),
-            };
+            let prep = prep_of(q);
             shade_lanes::<FS, M>(
                 fs,
                 be,
@@ -700,24 +740,18 @@ mod keys4 {
     }
 }
 
-/// Interpolates the varyings of a quad, shades its `live` lanes and merges what survives
-/// (`depth_written`: the early test has already stored the lanes' depths).
-#[allow(clippy::too_many_arguments)]
+/// The quad at `(qx, qy)` as the fragment stage sees it: the lanes' 1/w and varyings,
+/// interpolated from their barycentrics in `prep` (helper lanes included).
 #[inline(always)]
-fn shade_lanes<FS: FragmentShader, const M: u8>(
-    fs: &FS,
+fn build_quad<FS: FragmentShader>(
     be: &BackEnd,
     prim: &RasterPrim<FS::Varyings>,
-    tile: &mut TileTargets,
     qx: i32,
     qy: i32,
     coverage: u8,
-    live: u8,
     prep: &QuadPrep,
-    depth_written: bool,
-    stats: &mut RasterStats,
-) {
-    let QuadPrep { lin, depth, keys } = *prep;
+) -> Quad<FS::Varyings> {
+    let QuadPrep { lin, depth, .. } = *prep;
 
     // The lanes' 1/w and varyings are computed first and the quad built from them in one
     // go: filling a default quad and then overwriting its varyings made the copy of the
@@ -760,7 +794,7 @@ fn shade_lanes<FS: FragmentShader, const M: u8>(
             }
         }
     }
-    let quad = Quad {
+    Quad {
         varyings,
         depth,
         inv_w,
@@ -772,12 +806,32 @@ fn shade_lanes<FS: FragmentShader, const M: u8>(
         lower_left: be.lower_left,
         front_facing: prim.front,
         primitive_id: prim.prim_id,
-    };
+    }
+}
 
+/// Interpolates the varyings of a quad, shades its `live` lanes and merges what survives
+/// (`depth_written`: the early test has already stored the lanes' depths).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn shade_lanes<FS: FragmentShader, const M: u8>(
+    fs: &FS,
+    be: &BackEnd,
+    prim: &RasterPrim<FS::Varyings>,
+    tile: &mut TileTargets,
+    qx: i32,
+    qy: i32,
+    coverage: u8,
+    live: u8,
+    prep: &QuadPrep,
+    depth_written: bool,
+    stats: &mut RasterStats,
+) {
+    let keys = prep.keys;
+    let quad = build_quad::<FS>(be, prim, qx, qy, coverage, prep);
     stats.fragments_shaded += live.count_ones() as u64;
     let outs = fs.shade_quad(&quad, live);
     let quad_idx = lane_index(tile, qx, qy, 0);
-    if M & STENCIL == 0 && !FS::WRITES_DEPTH && (be.early || M & DEPTH == 0) {
+    if tested_merge::<FS, M>(be) {
         merge_quad_tested::<FS, M>(be, tile, quad_idx, live, &outs, &keys, depth_written, stats);
         return;
     }
@@ -853,6 +907,57 @@ fn shade_lanes<FS: FragmentShader, const M: u8>(
     }
     stats.fragments_discarded += discarded;
     stats.fragments_written += written;
+}
+
+/// Whether the merge of a draw's fragments has no test left to run: no stencil, a shader
+/// that writes no depth, and the depth test (if any) run early. Every live lane the shader
+/// keeps then reaches the targets ([`merge_quad_tested`], [`merge_block_rgba8`]).
+#[inline(always)]
+fn tested_merge<FS: FragmentShader, const M: u8>(be: &BackEnd) -> bool {
+    M & STENCIL == 0 && !FS::WRITES_DEPTH && (be.early || M & DEPTH == 0)
+}
+
+/// [`merge_quad_tested`] for every quad of a fully covered block on the direct RGBA8 path
+/// (`FAST_RGBA8`), once the block's quads are shaded: `live` are the shaded lanes and `kept`
+/// those the shader kept, bit 4q + l; `packed` holds each quad's encoded pixels and `keys`
+/// the depth keys (quad-major), the block's first pixel at tile index `origin`. The same
+/// writes as the quads' merges one by one.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn merge_block_rgba8<const M: u8>(
+    be: &BackEnd,
+    tile: &mut TileTargets,
+    origin: usize,
+    live: u64,
+    kept: u64,
+    packed: &[[u32; 4]; BLOCK_PIXELS / 4],
+    keys: &[u32; BLOCK_PIXELS],
+    depth_written: bool,
+    stats: &mut RasterStats,
+) {
+    const ROW: usize = BLOCK as usize / 2;
+    stats.fragments_shaded += live.count_ones() as u64;
+    stats.fragments_discarded += (live & !kept).count_ones() as u64;
+    stats.fragments_written += kept.count_ones() as u64;
+    let quad_idx = |q: usize| origin + 2 * (q / ROW) * TILE_SIZE as usize + 2 * (q % ROW);
+    if M & DEPTH != 0 && !depth_written {
+        if let (Some(dc), Some(d)) = (&be.depth, tile.depth.as_deref_mut()) {
+            if dc.write {
+                let mut rest = kept;
+                while rest != 0 {
+                    let p = rest.trailing_zeros() as usize;
+                    d[quad_idx(p / 4) + lane_offset(p % 4)] = keys[p];
+                    rest &= rest - 1;
+                }
+            }
+        }
+    }
+    for (q, &px) in packed.iter().enumerate() {
+        let m = ((kept >> (4 * q)) & 0xF) as u8;
+        if m != 0 {
+            store_rgba8_quad(tile.colors[0], quad_idx(q), px, m);
+        }
+    }
 }
 
 /// The merge of a quad whose stencil and depth tests are already done (early tests, or no

@@ -429,17 +429,36 @@ fn shade_block<FS: FragmentShader, const M: u8>(
     let mut lb = [0.0f32; BLOCK_PIXELS];
     let mut lc = [0.0f32; BLOCK_PIXELS];
     let mut depth = [0.0f32; BLOCK_PIXELS];
-    for q in 0..BLOCK_PIXELS / 4 {
-        for l in 0..4 {
-            let p = 4 * q + l;
-            lb[p] = lb0[q] + sb[l];
-            lc[p] = lc0[q] + sc[l];
-            depth[p] = window_depth(be, prim, lb[p], lc[p]);
-        }
-    }
     let mut keys = [0u32; BLOCK_PIXELS];
-    if let (true, Some(dc)) = (M & DEPTH != 0, &be.depth) {
-        keys = dc.format.quantize_many(&depth);
+    let [za, zb, zc] = prim.z;
+    if za.is_finite() && za != 0.0 && zb.to_bits() == za.to_bits() && zc.to_bits() == za.to_bits() {
+        // A primitive of constant depth (a screen-aligned quad, a full-screen pass): with
+        // finite barycentrics, `za + lb * 0 + lc * 0` is `za` exactly (a nonzero `za` plus
+        // a zero of either sign), so every pixel has the depth and key of lane 0.
+        for q in 0..BLOCK_PIXELS / 4 {
+            for l in 0..4 {
+                let p = 4 * q + l;
+                lb[p] = lb0[q] + sb[l];
+                lc[p] = lc0[q] + sc[l];
+            }
+        }
+        let z = clamp(za, be.zmin, be.zmax);
+        depth = [z; BLOCK_PIXELS];
+        if let (true, Some(dc)) = (M & DEPTH != 0, &be.depth) {
+            keys = [dc.format.quantize(z); BLOCK_PIXELS];
+        }
+    } else {
+        for q in 0..BLOCK_PIXELS / 4 {
+            for l in 0..4 {
+                let p = 4 * q + l;
+                lb[p] = lb0[q] + sb[l];
+                lc[p] = lc0[q] + sc[l];
+                depth[p] = window_depth(be, prim, lb[p], lc[p]);
+            }
+        }
+        if let (true, Some(dc)) = (M & DEPTH != 0, &be.depth) {
+            keys = dc.format.quantize_many(&depth);
+        }
     }
     stats.quads += BLOCK_PIXELS as u64 / 4;
     stats.fragments_covered += BLOCK_PIXELS as u64;
@@ -952,10 +971,33 @@ fn merge_block_rgba8<const M: u8>(
             }
         }
     }
-    for (q, &px) in packed.iter().enumerate() {
-        let m = ((kept >> (4 * q)) & 0xF) as u8;
-        if m != 0 {
-            store_rgba8_quad(tile.colors[0], quad_idx(q), px, m);
+    let color = &mut *tile.colors[0];
+    for r in 0..BLOCK as usize / 2 {
+        let row_quads: &[[u32; 4]; ROW] = packed[ROW * r..ROW * r + ROW]
+            .try_into()
+            .expect("a block row of quads");
+        if (kept >> (4 * ROW * r)) & 0xFFFF == 0xFFFF {
+            // Every lane of the row's four quads: its two pixel rows, 32 bytes each.
+            let at = quad_idx(ROW * r) * 4;
+            for (half, lanes) in [[0, 1], [2, 3]].into_iter().enumerate() {
+                let mut bytes = [0u8; 4 * BLOCK as usize];
+                for (k, px) in row_quads.iter().enumerate() {
+                    for (i, &l) in lanes.iter().enumerate() {
+                        bytes[8 * k + 4 * i..8 * k + 4 * i + 4]
+                            .copy_from_slice(&px[l].to_le_bytes());
+                    }
+                }
+                let start = at + half * TILE_SIZE as usize * 4;
+                color[start..start + bytes.len()].copy_from_slice(&bytes);
+            }
+            continue;
+        }
+        for (k, &px) in row_quads.iter().enumerate() {
+            let q = ROW * r + k;
+            let m = ((kept >> (4 * q)) & 0xF) as u8;
+            if m != 0 {
+                store_rgba8_quad(color, quad_idx(q), px, m);
+            }
         }
     }
 }

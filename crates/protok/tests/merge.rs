@@ -1055,6 +1055,56 @@ fn fully_covered_blocks_give_the_bits_of_the_per_quad_path() {
     }
 }
 
+/// Large overlapping triangles, each at one depth (the same z and w at its three vertices,
+/// as a screen-aligned quad has): the blocks' constant-depth path. One triangle lies at
+/// window depth 0, which that path leaves to the general one.
+fn constant_depth_scene(rng: &mut Rng) -> Vec<Vert> {
+    let mut v = Vec::new();
+    for t in 0..6 {
+        let w = rng.range(0.5, 3.0);
+        let z = if t == 5 { 0.0 } else { rng.range(0.0, 1.0) * w };
+        for _ in 0..3 {
+            v.push(Vert {
+                pos: Vec4::new(rng.range(-1.6, 1.6) * w, rng.range(-1.6, 1.6) * w, z, w),
+                attr: Vec4::new(rng.f32(), rng.f32(), rng.f32(), rng.range(0.2, 0.9)),
+            });
+        }
+    }
+    v
+}
+
+#[test]
+fn constant_depth_blocks_give_the_bits_of_the_per_quad_path() {
+    let mut rng = Rng::new(11);
+    for case in 0..4 {
+        let verts = constant_depth_scene(&mut rng);
+        for compare in [CompareFunction::Less, CompareFunction::LessEqual] {
+            for format in [DepthFormat::D24UnormS8Uint, DepthFormat::D32Float] {
+                for fs in [BlockFs::MayDiscard, BlockFs::NoDiscard, BlockFs::Discards] {
+                    let mut p = Pipeline::default();
+                    p.depth_stencil = DepthStencilState::LESS_WRITE;
+                    p.depth_stencil.depth_compare = compare;
+                    let whole = render_blocks(&verts, &p, format, fs, false);
+                    let strips = render_blocks(&verts, &p, format, fs, true);
+                    let what = format!("case {case} {compare:?} {format:?} {fs:?}");
+                    assert!(
+                        whole.2 > 2_000,
+                        "{what}: the scene covers much of the target"
+                    );
+                    assert_eq!(whole.2, strips.2, "{what}: fragments written");
+                    assert!(whole.0 == strips.0, "{what}: colours");
+                    let same_depth = whole
+                        .1
+                        .iter()
+                        .zip(&strips.1)
+                        .all(|(a, b)| a.to_bits() == b.to_bits());
+                    assert!(same_depth, "{what}: depths");
+                }
+            }
+        }
+    }
+}
+
 #[test]
 fn every_depth_function_gives_the_per_quad_bits_in_full_blocks() {
     use protok::CompareFunction as F;

@@ -247,11 +247,16 @@ impl DepthFormat {
         keys
     }
 
-    /// The depth value a stored key represents.
+    /// The depth value a stored key represents: `key / (2^24 - 1)` correctly rounded for
+    /// D24 keys (below 2^24).
     #[inline]
     pub fn dequantize(self, key: u32) -> f32 {
         match self {
-            DepthFormat::D24UnormS8Uint => key as f32 / 16_777_215.0,
+            // The f32 division, without the division: in f64 the product with the reciprocal
+            // lies far closer to the exact quotient than any f32 rounding boundary, so it
+            // rounds to the same f32 (checked for every key by
+            // `d24_dequantize_equals_the_f32_division`). Shadow lookups do this per tap.
+            DepthFormat::D24UnormS8Uint => (key as f64 * (1.0 / 16_777_215.0)) as f32,
             _ => f32::from_bits(key),
         }
     }
@@ -392,6 +397,23 @@ fn f32_at(px: &[u8], i: usize) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn d24_dequantize_equals_the_f32_division() {
+        // Every D24 key: the reciprocal product in f64 rounds to the correctly rounded
+        // f32 quotient.
+        let f = DepthFormat::D24UnormS8Uint;
+        let wrong = (0u32..1 << 24)
+            .filter(|&k| f.dequantize(k).to_bits() != (k as f32 / 16_777_215.0).to_bits())
+            .count();
+        assert_eq!(wrong, 0);
+        assert_eq!(f.dequantize(0), 0.0);
+        assert_eq!(f.dequantize(0xFF_FFFF), 1.0);
+        // Keys round-trip through quantize.
+        for k in [1u32, 2, 255, 1 << 12, 0x80_0000, 0xFF_FFFE] {
+            assert_eq!(f.quantize(f.dequantize(k)), k);
+        }
+    }
 
     #[test]
     fn srgb_round_trip_is_exact_for_every_byte() {

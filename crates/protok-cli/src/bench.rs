@@ -55,6 +55,9 @@ pub struct BenchResult {
     pub pass_ms: Vec<Vec<f64>>,
     /// Worker threads.
     pub threads: usize,
+    /// Whether the draws overlapped their stages (the calling thread set up the next batch
+    /// while the workers rasterized: see `Device::with_overlap`).
+    pub overlap: bool,
     /// Fragments per frame for Mpix/s (fill, blend).
     pub fragments: Option<u64>,
     /// Texture samples per frame for Msamples/s (texture workloads).
@@ -99,6 +102,7 @@ impl BenchResult {
             "min_ms": round3(min),
             "max_ms": round3(max),
             "threads": self.threads,
+            "overlap": self.overlap,
         });
         if let Some(f) = self.fragments {
             o["mpix_per_s"] = serde_json::json!(round3(f as f64 / med / 1000.0));
@@ -737,6 +741,7 @@ pub fn run(name: &str, device: &Device, opts: &BenchOptions) -> Result<BenchResu
             Vec::new()
         },
         threads,
+        overlap: device.overlap(),
         fragments,
         samples,
         image: color,

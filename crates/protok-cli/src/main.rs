@@ -181,6 +181,10 @@ enum Command {
         /// Save each workload's last frame as DIR/NAME.png.
         #[arg(long, value_name = "DIR")]
         save: Option<PathBuf>,
+        /// Run each draw's stages one after another on the workers only, instead of the
+        /// calling thread setting up the next batch while the workers rasterize.
+        #[arg(long)]
+        no_overlap: bool,
     },
     /// Time the four many-light strategies (übershader variants, dynamic branching,
     /// multi-pass, deferred) on the many_lights scene for 1, 4, 16, 64 and 256 lights, and
@@ -400,8 +404,11 @@ fn run(cli: Cli) -> Result<(), String> {
             warmup,
             json,
             save,
+            no_overlap,
         } => {
-            let device = Device::new(threads).map_err(|e| e.to_string())?;
+            let device = Device::new(threads)
+                .map_err(|e| e.to_string())?
+                .with_overlap(!no_overlap);
             let names: Vec<String> = if workloads.is_empty() {
                 WORKLOADS.iter().map(|s| s.to_string()).collect()
             } else {

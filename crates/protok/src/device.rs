@@ -23,6 +23,8 @@ use crate::stream::{StreamOutput, StreamStats};
 use crate::varyings::Varyings;
 use glam::Vec4;
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Mutex, OnceLock};
 
 /// Primitives per front-end work item.
 const CHUNK_PRIMS: usize = 2048;
@@ -174,6 +176,7 @@ pub struct Device {
     pool: rayon::ThreadPool,
     limits: Limits,
     portable: bool,
+    overlap: bool,
     /// Working buffers of earlier draws, for the next ones (see [`crate::reuse`]).
     buffers: BufferCache,
 }
@@ -193,6 +196,7 @@ impl Device {
             pool,
             limits: Limits::DEFAULT,
             portable: false,
+            overlap: true,
             buffers: BufferCache::default(),
         })
     }
@@ -219,6 +223,32 @@ impl Device {
     /// [`with_portable_back_end`](Self::with_portable_back_end)).
     pub fn portable_back_end(&self) -> bool {
         self.portable
+    }
+
+    /// The same device, whose draws overlap their stages (`true`, the default) or run them
+    /// one after another (`false`). A large draw runs in batches of primitives; with overlap,
+    /// the workers run the back end of one batch while the thread that called the draw runs
+    /// the front end (clipping, set-up, binning) of the next one, and workers that finish
+    /// early join it. This is how llvmpipe's calling thread bins while its rasterizer
+    /// threads run, so a device of `n` workers keeps up to `n + 1` threads busy; without
+    /// overlap it uses its `n` workers only. The batches' back ends still run in submission
+    /// order, so frames are the same bits either way.
+    ///
+    /// ```
+    /// use protok::Device;
+    /// let device = Device::new(1)?.with_overlap(false);
+    /// assert!(!device.overlap());
+    /// assert!(Device::new(1)?.overlap());
+    /// # Ok::<(), protok::Error>(())
+    /// ```
+    pub fn with_overlap(mut self, on: bool) -> Self {
+        self.overlap = on;
+        self
+    }
+
+    /// Whether draws overlap their stages (see [`with_overlap`](Self::with_overlap)).
+    pub fn overlap(&self) -> bool {
+        self.overlap
     }
 
     /// The same device with other caps on draws (vertex, index, instance counts): see
@@ -615,115 +645,158 @@ impl Device {
                     planes: run.planes,
                     first_instance,
                 });
-                let mut start = 0;
-                while start < total {
-                    let end = (start + batch).min(total);
-                    self.run_batch::<_, FS, D>(&src, run, start..end, chunk);
-                    start = end;
-                }
+                self.run_batches::<_, FS, D>(&src, run, total, batch, chunk);
             }
             inst += n_inst;
         }
         self.buffers.put_vec(shaded);
     }
 
-    /// Front end then stream output then back end for input primitives `range` of the
-    /// current instance group.
-    fn run_batch<S, FS, const D: usize>(
+    /// Input primitives `0..total` of the current instance group in batches of `batch`, each
+    /// through the front end, stream output and the back end. With overlap (see
+    /// [`Device::with_overlap`]) the back end of each batch runs beside the front end of the
+    /// next one; the back ends still run one after another, in submission order.
+    fn run_batches<S, FS, const D: usize>(
         &self,
         src: &S,
         run: &mut Run<'_, '_, '_, impl Copy, S::Out, FS>,
-        range: std::ops::Range<usize>,
+        total: usize,
+        batch: usize,
         chunk: usize,
     ) where
         S: PrimSource<D>,
         FS: FragmentShader<Varyings = S::Out>,
     {
-        let kind = src.kind();
-        let capture = run.stream.is_some();
-        let setup = run.raster.as_ref().map(|r| (r.1, r.2));
-        let planes = run.planes;
-        // Each chunk with a primitive buffer of an earlier batch where there is one.
-        let pool = &mut run.prim_pool;
-        let work: Vec<(usize, Vec<RasterPrim<S::Out>>)> = range
-            .clone()
-            .step_by(chunk)
-            .map(|s| (s, pool.pop().unwrap_or_default()))
-            .collect();
-        let outs: Vec<FrontOut<S::Out>> = self.pool.install(|| {
+        // The set-up chunks of the previous batch, waiting for their back end.
+        let mut pending: Option<Vec<Chunk<S::Out>>> = None;
+        let mut start = 0;
+        while start < total {
+            let end = (start + batch).min(total);
+            let work = take_work(&mut run.prim_pool, start..end, chunk);
+            let outs = match pending.take() {
+                Some(prev) => self.front_beside_back(src, run, work, end, chunk, prev),
+                None => self.front_end(src, run, work, end, chunk),
+            };
+            pending = self.after_front(run, src.kind(), outs);
+            if !self.overlap {
+                if let Some(chunks) = pending.take() {
+                    self.back_end(run, chunks);
+                }
+            }
+            start = end;
+        }
+        if let Some(chunks) = pending {
+            self.back_end(run, chunks);
+        }
+    }
+
+    /// The front end of a batch's chunks (`work`: each chunk's first primitive and buffer,
+    /// the batch ending at `end`), in parallel on the workers.
+    fn front_end<S, FS, const D: usize>(
+        &self,
+        src: &S,
+        run: &Run<'_, '_, '_, impl Copy, S::Out, FS>,
+        work: Vec<Work<S::Out>>,
+        end: usize,
+        chunk: usize,
+    ) -> Vec<FrontOut<S::Out>>
+    where
+        S: PrimSource<D>,
+        FS: FragmentShader<Varyings = S::Out>,
+    {
+        let front = FrontCtx {
+            src,
+            setup: run.raster.as_ref().map(|r| (r.1, r.2)),
+            planes: run.planes,
+            capture: run.stream.is_some(),
+        };
+        self.pool.install(|| {
             work.into_par_iter()
-                .map(|(s, mut prims)| {
-                    let e = (s + chunk).min(range.end);
-                    if setup.is_some() {
-                        // Room for clipping's extra triangles; a geometry program's output
-                        // grows it.
-                        prims.reserve((e - s) + (e - s) / 4);
-                    }
-                    let mut captured: Vec<VertexOutput<S::Out>> = Vec::new();
-                    // (tile, primitive) pairs, added as each primitive is set up: binning
-                    // in a second pass over the batch read every primitive back from
-                    // memory (62% of `bin` on its first load).
-                    let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(prims.capacity());
-                    let mut poly: Vec<ClipVertex<S::Out, D>> = Vec::new();
-                    let mut win: Vec<WindowVertex<S::Out>> = Vec::new();
-                    let mut scratch = S::Scratch::default();
-                    let per = kind_vertices(kind);
-                    for p in s..e {
-                        src.each(p, &mut scratch, |v, prim_id| {
-                            if capture {
-                                captured.extend(v[..per].iter().map(|c| to_output(c)));
-                            }
-                            let Some((grid, setup)) = setup else { return };
-                            let first = prims.len();
-                            match kind {
-                                PrimitiveKind::Triangle => {
-                                    let [a, b, c] = v;
-                                    if a.outcode | b.outcode | c.outcode == 0 {
-                                        // Trivially inside every plane: no clipping, and the
-                                        // window vertices in a fixed array (written out:
-                                        // through `array::map` the three conversions were
-                                        // an out-of-line closure call each, ~20% of tris).
-                                        let w = [
-                                            setup.to_window(a),
-                                            setup.to_window(b),
-                                            setup.to_window(c),
-                                        ];
-                                        setup.polygon(&w, prim_id, &mut prims);
-                                    } else {
-                                        planes.clip_triangle([a, b, c], &mut poly);
-                                        win.clear();
-                                        win.extend(poly.iter().map(|c| setup.to_window(c)));
-                                        if win.len() >= 3 {
-                                            setup.polygon(&win, prim_id, &mut prims);
-                                        }
-                                    }
-                                }
-                                PrimitiveKind::Line => {
-                                    if let Some((a, b)) = planes.clip_line(v[0], v[1]) {
-                                        let (wa, wb) = (setup.to_window(&a), setup.to_window(&b));
-                                        setup.line(&wa, &wb, true, prim_id, &mut prims);
-                                    }
-                                }
-                                PrimitiveKind::Point => {
-                                    if planes.keeps_point(v[0]) {
-                                        let w = setup.to_window(v[0]);
-                                        setup.point(&w, true, prim_id, &mut prims);
-                                    }
-                                }
-                            }
-                            for (i, p) in prims.iter().enumerate().skip(first) {
-                                bin(p, i as u32, grid, &mut pairs);
-                            }
-                        });
-                    }
-                    FrontOut {
-                        chunk: setup.map(|(grid, _)| Chunk::new(prims, &pairs, grid.tile_count())),
-                        captured,
-                        counters: S::counters(&scratch),
-                    }
-                })
+                .map(|(s, prims)| front.chunk(s..(s + chunk).min(end), prims))
                 .collect()
+        })
+    }
+
+    /// The back end of the previous batch's chunks `prev` on the workers while this thread
+    /// runs the front end of the batch in `work` (ending at `end`); the workers that finish
+    /// their tiles take the batch's remaining chunks too. Each chunk's result lands in its
+    /// own slot, so who ran it does not matter.
+    #[allow(clippy::too_many_arguments)]
+    fn front_beside_back<S, FS, const D: usize>(
+        &self,
+        src: &S,
+        run: &mut Run<'_, '_, '_, impl Copy, S::Out, FS>,
+        work: Vec<Work<S::Out>>,
+        end: usize,
+        chunk: usize,
+        prev: Vec<Chunk<S::Out>>,
+    ) -> Vec<FrontOut<S::Out>>
+    where
+        S: PrimSource<D>,
+        FS: FragmentShader<Varyings = S::Out>,
+    {
+        let (fs, planes, capture) = (run.fs, run.planes, run.stream.is_some());
+        let Some((targets, grid, setup, be)) = run.raster.as_mut() else {
+            unreachable!("only a rasterizing draw has chunks waiting for the back end");
+        };
+        let (grid, setup, be): (&TileGrid, &SetupState, &BackEnd) = (grid, setup, be);
+        let front = FrontCtx {
+            src,
+            setup: Some((grid, setup)),
+            planes,
+            capture,
+        };
+        let tiles = split_tiles(targets, grid);
+        let portable = self.portable;
+        let n = work.len();
+        let items: Vec<Mutex<Option<Work<S::Out>>>> =
+            work.into_iter().map(|w| Mutex::new(Some(w))).collect();
+        let slots: Vec<OnceLock<FrontOut<S::Out>>> = (0..n).map(|_| OnceLock::new()).collect();
+        let next = AtomicUsize::new(0);
+        let take_chunks = || loop {
+            let i = next.fetch_add(1, Ordering::Relaxed);
+            if i >= n {
+                break;
+            }
+            let item = items[i].lock().unwrap_or_else(|e| e.into_inner()).take();
+            if let Some((s, prims)) = item {
+                let out = front.chunk(s..(s + chunk).min(end), prims);
+                if slots[i].set(out).is_err() {
+                    unreachable!("each chunk index is claimed once");
+                }
+            }
+        };
+        let mut stats = RasterStats::default();
+        self.pool.in_place_scope(|scope| {
+            scope.spawn(|_| {
+                stats = raster_batch(fs, be, &prev, tiles, portable);
+                take_chunks();
+            });
+            take_chunks();
         });
+        run.stats.raster.add(&stats);
+        recycle(&mut run.prim_pool, prev);
+        slots
+            .into_iter()
+            .map(|s| {
+                s.into_inner()
+                    .expect("every chunk ran before the scope ended")
+            })
+            .collect()
+    }
+
+    /// A batch's front-end results in order: the counters, stream output, and the chunks
+    /// left for the back end (none when nothing is rasterized).
+    fn after_front<V, FS>(
+        &self,
+        run: &mut Run<'_, '_, '_, impl Copy, V, FS>,
+        kind: PrimitiveKind,
+        outs: Vec<FrontOut<V>>,
+    ) -> Option<Vec<Chunk<V>>>
+    where
+        V: Varyings,
+        FS: FragmentShader<Varyings = V>,
+    {
         for o in &outs {
             run.stats.geometry_invocations += o.counters.invocations;
             run.stats.geometry_primitives += o.counters.primitives;
@@ -737,50 +810,175 @@ impl Device {
             }
             run.stats.stream.add(&st);
         }
-        let Some((targets, grid, _, be)) = run.raster.as_mut() else {
-            return;
-        };
-        let chunks: Vec<Chunk<S::Out>> = outs.into_iter().filter_map(|o| o.chunk).collect();
+        run.raster.as_ref()?;
+        let chunks: Vec<Chunk<V>> = outs.into_iter().filter_map(|o| o.chunk).collect();
         let rasterized: u64 = chunks.iter().map(|c| c.prims.len() as u64).sum();
         run.stats.primitives_rasterized += rasterized;
         if rasterized == 0 {
             recycle(&mut run.prim_pool, chunks);
-            return;
+            return None;
         }
+        Some(chunks)
+    }
+
+    /// The back end of a batch's chunks on the workers.
+    fn back_end<V, FS>(&self, run: &mut Run<'_, '_, '_, impl Copy, V, FS>, chunks: Vec<Chunk<V>>)
+    where
+        V: Varyings,
+        FS: FragmentShader<Varyings = V>,
+    {
+        let Some((targets, grid, _, be)) = run.raster.as_mut() else {
+            return;
+        };
         let tiles = split_tiles(targets, grid);
-        // The merge specialisation this draw runs (see `raster::merge_kind`).
-        use crate::raster::merge_kind::{BLEND_RGBA8, DEPTH, FAST_RGBA8, STENCIL};
-        // One RGBA8 target, written in full by the shader: the inline colour paths apply.
-        let single_rgba8 = be.targets.len() == 1
-            && <FS::Output as crate::shader::FragmentOutput>::TARGETS >= 1
-            && be.targets[0].format == crate::ColorFormat::Rgba8Unorm
-            && be.targets[0].mask == 15;
-        let fast = single_rgba8 && be.targets[0].blend.is_none();
-        let blend_rgba8 = single_rgba8 && be.targets[0].blend.is_some();
-        let kind = if be.depth.is_some() { DEPTH } else { 0 }
-            | if be.stencil.is_some() { STENCIL } else { 0 }
-            | if fast { FAST_RGBA8 } else { 0 }
-            | if blend_rgba8 { BLEND_RGBA8 } else { 0 };
-        let fs = run.fs;
-        let be: &BackEnd = be;
-        let portable = self.portable;
-        // Every specialisation is a copy of the whole back end for each fragment shader, so
-        // draws whose fast path is not the bound state share one: the depth and stencil bits
-        // only say that the state may be bound (each use also checks it), so a superset is
-        // the same arithmetic. A colour path without depth runs the depth one (its test is
-        // skipped once per quad), and a stencil draw always runs the depth-and-stencil one.
-        let stats = self.pool.install(|| match kind {
-            0 | 1 => raster_tiles::<FS, 1>(fs, be, &chunks, tiles, portable),
-            2 | 3 => raster_tiles::<FS, 3>(fs, be, &chunks, tiles, portable),
-            4 => raster_tiles::<FS, 4>(fs, be, &chunks, tiles, portable),
-            5 => raster_tiles::<FS, 5>(fs, be, &chunks, tiles, portable),
-            6 | 7 => raster_tiles::<FS, 7>(fs, be, &chunks, tiles, portable),
-            8 => raster_tiles::<FS, 8>(fs, be, &chunks, tiles, portable),
-            9 => raster_tiles::<FS, 9>(fs, be, &chunks, tiles, portable),
-            _ => raster_tiles::<FS, 11>(fs, be, &chunks, tiles, portable),
-        });
+        let (fs, be, portable): (&FS, &BackEnd, bool) = (run.fs, be, self.portable);
+        let stats = self
+            .pool
+            .install(|| raster_batch(fs, be, &chunks, tiles, portable));
         run.stats.raster.add(&stats);
         recycle(&mut run.prim_pool, chunks);
+    }
+}
+
+/// A front-end chunk waiting to run: its first input primitive and the buffer its
+/// primitive records go into.
+type Work<V> = (usize, Vec<RasterPrim<V>>);
+
+/// The chunks of input primitives `range` (their first primitive each), each with a
+/// primitive buffer of an earlier batch where the pool has one.
+fn take_work<V>(
+    pool: &mut Vec<Vec<RasterPrim<V>>>,
+    range: std::ops::Range<usize>,
+    chunk: usize,
+) -> Vec<Work<V>> {
+    range
+        .step_by(chunk)
+        .map(|s| (s, pool.pop().unwrap_or_default()))
+        .collect()
+}
+
+/// What the front end of a chunk reads.
+struct FrontCtx<'a, S> {
+    src: &'a S,
+    /// The tile grid and set-up state, when the draw rasterizes.
+    setup: Option<(&'a TileGrid, &'a SetupState)>,
+    planes: &'a ClipPlanes,
+    /// The draw captures stream output.
+    capture: bool,
+}
+
+impl<S> FrontCtx<'_, S> {
+    /// Geometry, clipping, set-up and binning of input primitives `range` into `prims`.
+    fn chunk<const D: usize>(
+        &self,
+        range: std::ops::Range<usize>,
+        mut prims: Vec<RasterPrim<S::Out>>,
+    ) -> FrontOut<S::Out>
+    where
+        S: PrimSource<D>,
+    {
+        let (src, setup, planes, capture) = (self.src, self.setup, self.planes, self.capture);
+        let kind = src.kind();
+        if setup.is_some() {
+            // Room for clipping's extra triangles; a geometry program's output grows it.
+            prims.reserve(range.len() + range.len() / 4);
+        }
+        let mut captured: Vec<VertexOutput<S::Out>> = Vec::new();
+        // (tile, primitive) pairs, added as each primitive is set up: binning in a second
+        // pass over the batch read every primitive back from memory (62% of `bin` on its
+        // first load).
+        let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(prims.capacity());
+        let mut poly: Vec<ClipVertex<S::Out, D>> = Vec::new();
+        let mut win: Vec<WindowVertex<S::Out>> = Vec::new();
+        let mut scratch = S::Scratch::default();
+        let per = kind_vertices(kind);
+        for p in range {
+            src.each(p, &mut scratch, |v, prim_id| {
+                if capture {
+                    captured.extend(v[..per].iter().map(|c| to_output(c)));
+                }
+                let Some((grid, setup)) = setup else { return };
+                let first = prims.len();
+                match kind {
+                    PrimitiveKind::Triangle => {
+                        let [a, b, c] = v;
+                        if a.outcode | b.outcode | c.outcode == 0 {
+                            // Trivially inside every plane: no clipping, and the window
+                            // vertices in a fixed array (written out: through `array::map`
+                            // the three conversions were an out-of-line closure call each,
+                            // ~20% of tris).
+                            let w = [setup.to_window(a), setup.to_window(b), setup.to_window(c)];
+                            setup.polygon(&w, prim_id, &mut prims);
+                        } else {
+                            planes.clip_triangle([a, b, c], &mut poly);
+                            win.clear();
+                            win.extend(poly.iter().map(|c| setup.to_window(c)));
+                            if win.len() >= 3 {
+                                setup.polygon(&win, prim_id, &mut prims);
+                            }
+                        }
+                    }
+                    PrimitiveKind::Line => {
+                        if let Some((a, b)) = planes.clip_line(v[0], v[1]) {
+                            let (wa, wb) = (setup.to_window(&a), setup.to_window(&b));
+                            setup.line(&wa, &wb, true, prim_id, &mut prims);
+                        }
+                    }
+                    PrimitiveKind::Point => {
+                        if planes.keeps_point(v[0]) {
+                            let w = setup.to_window(v[0]);
+                            setup.point(&w, true, prim_id, &mut prims);
+                        }
+                    }
+                }
+                for (i, p) in prims.iter().enumerate().skip(first) {
+                    bin(p, i as u32, grid, &mut pairs);
+                }
+            });
+        }
+        FrontOut {
+            chunk: setup.map(|(grid, _)| Chunk::new(prims, &pairs, grid.tile_count())),
+            captured,
+            counters: S::counters(&scratch),
+        }
+    }
+}
+
+/// The back end of one batch's chunks (on the workers): the merge specialisation of the
+/// bound state (see `raster::merge_kind`), then every tile.
+fn raster_batch<FS: FragmentShader>(
+    fs: &FS,
+    be: &BackEnd,
+    chunks: &[Chunk<FS::Varyings>],
+    tiles: Vec<TileTargets>,
+    portable: bool,
+) -> RasterStats {
+    use crate::raster::merge_kind::{BLEND_RGBA8, DEPTH, FAST_RGBA8, STENCIL};
+    // One RGBA8 target, written in full by the shader: the inline colour paths apply.
+    let single_rgba8 = be.targets.len() == 1
+        && <FS::Output as crate::shader::FragmentOutput>::TARGETS >= 1
+        && be.targets[0].format == crate::ColorFormat::Rgba8Unorm
+        && be.targets[0].mask == 15;
+    let fast = single_rgba8 && be.targets[0].blend.is_none();
+    let blend_rgba8 = single_rgba8 && be.targets[0].blend.is_some();
+    let kind = if be.depth.is_some() { DEPTH } else { 0 }
+        | if be.stencil.is_some() { STENCIL } else { 0 }
+        | if fast { FAST_RGBA8 } else { 0 }
+        | if blend_rgba8 { BLEND_RGBA8 } else { 0 };
+    // Every specialisation is a copy of the whole back end for each fragment shader, so
+    // draws whose fast path is not the bound state share one: the depth and stencil bits
+    // only say that the state may be bound (each use also checks it), so a superset is the
+    // same arithmetic. A colour path without depth runs the depth one (its test is skipped
+    // once per quad), and a stencil draw always runs the depth-and-stencil one.
+    match kind {
+        0 | 1 => raster_tiles::<FS, 1>(fs, be, chunks, tiles, portable),
+        2 | 3 => raster_tiles::<FS, 3>(fs, be, chunks, tiles, portable),
+        4 => raster_tiles::<FS, 4>(fs, be, chunks, tiles, portable),
+        5 => raster_tiles::<FS, 5>(fs, be, chunks, tiles, portable),
+        6 | 7 => raster_tiles::<FS, 7>(fs, be, chunks, tiles, portable),
+        8 => raster_tiles::<FS, 8>(fs, be, chunks, tiles, portable),
+        9 => raster_tiles::<FS, 9>(fs, be, chunks, tiles, portable),
+        _ => raster_tiles::<FS, 11>(fs, be, chunks, tiles, portable),
     }
 }
 

@@ -201,13 +201,42 @@ fn thread_count_does_not_change_the_image() {
 #[test]
 fn thread_count_does_not_change_instanced_batched_draws() {
     let (w, h) = (160, 96);
-    let mut verts = scene(7, 7000);
-    // Mostly small triangles.
+    let verts = small_scene(7, 7000);
+    check_same(&verts, w, h, 10);
+}
+
+/// [`scene`] with each triangle shrunk about its centre: mostly small triangles.
+fn small_scene(seed: u64, n: usize) -> Vec<Vert> {
+    let mut verts = scene(seed, n);
     for t in verts.chunks_mut(3) {
         let c = (t[0].pos + t[1].pos + t[2].pos) / 3.0;
         for v in t.iter_mut() {
             v.pos = c + (v.pos - c) * 0.2;
         }
     }
-    check_same(&verts, w, h, 10);
+    verts
+}
+
+/// A draw of several batches with its stages overlapped (the default: the back end of one
+/// batch beside the front end of the next, on the calling thread and the idle workers)
+/// equals the same draw run stage after stage, at every thread count.
+#[test]
+fn overlapped_batches_give_the_frame_of_stages_in_turn() {
+    let (w, h) = (160, 96);
+    let verts = small_scene(9, 7000);
+    // 20 instances: 140,000 input primitives, three batches of up to 65,536.
+    let in_turn = Device::new(1).unwrap().with_overlap(false);
+    let base = render_on(&in_turn, &verts, None, w, h, 20);
+    assert!(
+        base.stats.primitives_in > 2 * 65_536 && base.stats.primitives_rasterized > 65_536,
+        "{:?}",
+        base.stats
+    );
+    assert!(base.stats.raster.depth_failed > 1000, "{:?}", base.stats);
+    for threads in [1, 2, 4] {
+        let device = Device::new(threads).unwrap();
+        assert!(device.overlap());
+        let f = render_on(&device, &verts, None, w, h, 20);
+        assert_same_frame(&f, &base, &format!("{threads} threads, overlapped"));
+    }
 }

@@ -673,9 +673,10 @@ impl Device {
         while start < total {
             let end = (start + batch).min(total);
             let work = take_work(&mut run.prim_pool, start..end, chunk);
-            let outs = match pending.take() {
-                Some(prev) => self.front_beside_back(src, run, work, end, chunk, prev),
-                None => self.front_end(src, run, work, end, chunk),
+            let outs = if self.overlap {
+                self.front_beside_back(src, run, work, end, chunk, pending.take())
+            } else {
+                self.front_end(src, run, work, end, chunk)
             };
             pending = self.after_front(run, src.kind(), outs);
             if !self.overlap {
@@ -691,7 +692,8 @@ impl Device {
     }
 
     /// The front end of a batch's chunks (`work`: each chunk's first primitive and buffer,
-    /// the batch ending at `end`), in parallel on the workers.
+    /// the batch ending at `end`), in parallel on the workers: the stages in turn, without
+    /// overlap.
     fn front_end<S, FS, const D: usize>(
         &self,
         src: &S,
@@ -717,10 +719,13 @@ impl Device {
         })
     }
 
-    /// The back end of the previous batch's chunks `prev` on the workers while this thread
-    /// runs the front end of the batch in `work` (ending at `end`); the workers that finish
-    /// their tiles take the batch's remaining chunks too. Each chunk's result lands in its
-    /// own slot, so who ran it does not matter.
+    /// The front end of the batch in `work` (ending at `end`) on this thread, beside the back
+    /// end of the previous batch's chunks `prev`, when there are some, on the workers. A
+    /// worker with no tiles left takes the batch's remaining chunks too: one spawned job
+    /// runs the back end and then takes chunks, and one job more per other worker only takes
+    /// chunks (rayon's workers steal the back end's tiles before they start a job from
+    /// outside the pool, so tiles come first). Each chunk's result lands in its own slot,
+    /// so who ran it does not matter.
     #[allow(clippy::too_many_arguments)]
     fn front_beside_back<S, FS, const D: usize>(
         &self,
@@ -729,25 +734,32 @@ impl Device {
         work: Vec<Work<S::Out>>,
         end: usize,
         chunk: usize,
-        prev: Vec<Chunk<S::Out>>,
+        prev: Option<Vec<Chunk<S::Out>>>,
     ) -> Vec<FrontOut<S::Out>>
     where
         S: PrimSource<D>,
         FS: FragmentShader<Varyings = S::Out>,
     {
-        let (fs, planes, capture) = (run.fs, run.planes, run.stream.is_some());
-        let Some((targets, grid, setup, be)) = run.raster.as_mut() else {
-            unreachable!("only a rasterizing draw has chunks waiting for the back end");
+        let (fs, planes, capture, portable) =
+            (run.fs, run.planes, run.stream.is_some(), self.portable);
+        // The previous batch's back end: the bound state, its chunks and the tiles.
+        let mut back = None;
+        let setup = match run.raster.as_mut() {
+            Some((targets, grid, setup, be)) => {
+                let (grid, setup, be): (&TileGrid, &SetupState, &BackEnd) = (grid, setup, be);
+                if let Some(prev) = prev.as_deref() {
+                    back = Some((be, prev, split_tiles(targets, grid)));
+                }
+                Some((grid, setup))
+            }
+            None => None,
         };
-        let (grid, setup, be): (&TileGrid, &SetupState, &BackEnd) = (grid, setup, be);
         let front = FrontCtx {
             src,
-            setup: Some((grid, setup)),
+            setup,
             planes,
             capture,
         };
-        let tiles = split_tiles(targets, grid);
-        let portable = self.portable;
         let n = work.len();
         let items: Vec<Mutex<Option<Work<S::Out>>>> =
             work.into_iter().map(|w| Mutex::new(Some(w))).collect();
@@ -766,16 +778,28 @@ impl Device {
                 }
             }
         };
+        // Jobs that only take chunks: one per worker not running the back end, and no more
+        // than the chunks this thread leaves.
+        let workers = self.pool.current_num_threads();
+        let helpers = (workers - usize::from(back.is_some())).min(n.saturating_sub(1));
         let mut stats = RasterStats::default();
+        let (take, stats_out) = (&take_chunks, &mut stats);
         self.pool.in_place_scope(|scope| {
-            scope.spawn(|_| {
-                stats = raster_batch(fs, be, &prev, tiles, portable);
-                take_chunks();
-            });
-            take_chunks();
+            if let Some((be, prev, tiles)) = back {
+                scope.spawn(move |_| {
+                    *stats_out = raster_batch(fs, be, prev, tiles, portable);
+                    take();
+                });
+            }
+            for _ in 0..helpers {
+                scope.spawn(move |_| take());
+            }
+            take();
         });
         run.stats.raster.add(&stats);
-        recycle(&mut run.prim_pool, prev);
+        if let Some(prev) = prev {
+            recycle(&mut run.prim_pool, prev);
+        }
         slots
             .into_iter()
             .map(|s| {

@@ -163,8 +163,7 @@ fn geometry_output_is_identical_for_any_thread_count() {
     for v in tris.iter_mut() {
         v.attr.w = 0.5;
     }
-    let run = |threads| {
-        let d = Device::new(threads).unwrap();
+    let run = |d: Device| {
         let mut t = rgba(128, 96);
         let mut buf = StreamBuffer::new(3 * 3 * 3000).unwrap();
         let mut so =
@@ -182,10 +181,14 @@ fn geometry_output_is_identical_for_any_thread_count() {
         drop(so);
         (t.read_rgba8(), buf.vertices().to_vec())
     };
-    let a = run(1);
-    let b = run(2);
-    let c = run(3);
-    assert!(a == b && b == c);
+    // The stages in turn, then overlapped (the default: the calling thread and the idle
+    // workers share the front-end chunks, which land in chunk order) at 1, 2 and 3 threads.
+    let base = run(Device::new(1).unwrap().with_overlap(false));
+    for threads in [1, 2, 3] {
+        let d = Device::new(threads).unwrap();
+        assert!(d.overlap());
+        assert!(run(d) == base, "{threads} threads");
+    }
 }
 
 /// A pipeline whose result depends on the order of overlapping primitives.

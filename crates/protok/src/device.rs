@@ -674,9 +674,9 @@ impl Device {
             let end = (start + batch).min(total);
             let work = take_work(&mut run.prim_pool, start..end, chunk);
             let outs = if self.overlap {
-                self.front_beside_back(src, run, work, end, chunk, pending.take())
+                self.front_beside_back(src, run, work, pending.take())
             } else {
-                self.front_end(src, run, work, end, chunk)
+                self.front_end(src, run, work)
             };
             pending = self.after_front(run, src.kind(), outs);
             if !self.overlap {
@@ -691,16 +691,13 @@ impl Device {
         }
     }
 
-    /// The front end of a batch's chunks (`work`: each chunk's first primitive and buffer,
-    /// the batch ending at `end`), in parallel on the workers: the stages in turn, without
-    /// overlap.
+    /// The front end of a batch's chunks (`work`: each chunk's input primitives and buffer),
+    /// in parallel on the workers: the stages in turn, without overlap.
     fn front_end<S, FS, const D: usize>(
         &self,
         src: &S,
         run: &Run<'_, '_, '_, impl Copy, S::Out, FS>,
         work: Vec<Work<S::Out>>,
-        end: usize,
-        chunk: usize,
     ) -> Vec<FrontOut<S::Out>>
     where
         S: PrimSource<D>,
@@ -714,26 +711,23 @@ impl Device {
         };
         self.pool.install(|| {
             work.into_par_iter()
-                .map(|(s, prims)| front.chunk(s..(s + chunk).min(end), prims))
+                .map(|(range, prims)| front.chunk(range, prims))
                 .collect()
         })
     }
 
-    /// The front end of the batch in `work` (ending at `end`) on this thread, beside the back
+    /// The front end of the batch in `work` on this thread, beside the back
     /// end of the previous batch's chunks `prev`, when there are some, on the workers. A
     /// worker with no tiles left takes the batch's remaining chunks too: one spawned job
     /// runs the back end and then takes chunks, and one job more per other worker only takes
     /// chunks (rayon's workers steal the back end's tiles before they start a job from
     /// outside the pool, so tiles come first). Each chunk's result lands in its own slot,
     /// so who ran it does not matter.
-    #[allow(clippy::too_many_arguments)]
     fn front_beside_back<S, FS, const D: usize>(
         &self,
         src: &S,
         run: &mut Run<'_, '_, '_, impl Copy, S::Out, FS>,
         work: Vec<Work<S::Out>>,
-        end: usize,
-        chunk: usize,
         prev: Option<Vec<Chunk<S::Out>>>,
     ) -> Vec<FrontOut<S::Out>>
     where
@@ -771,8 +765,8 @@ impl Device {
                 break;
             }
             let item = items[i].lock().unwrap_or_else(|e| e.into_inner()).take();
-            if let Some((s, prims)) = item {
-                let out = front.chunk(s..(s + chunk).min(end), prims);
+            if let Some((range, prims)) = item {
+                let out = front.chunk(range, prims);
                 if slots[i].set(out).is_err() {
                     unreachable!("each chunk index is claimed once");
                 }
@@ -864,20 +858,21 @@ impl Device {
     }
 }
 
-/// A front-end chunk waiting to run: its first input primitive and the buffer its
-/// primitive records go into.
-type Work<V> = (usize, Vec<RasterPrim<V>>);
+/// A front-end chunk waiting to run: its input primitives and the buffer its primitive
+/// records go into.
+type Work<V> = (std::ops::Range<usize>, Vec<RasterPrim<V>>);
 
-/// The chunks of input primitives `range` (their first primitive each), each with a
-/// primitive buffer of an earlier batch where the pool has one.
+/// The chunks of input primitives `range`, `chunk` primitives each (the last one fewer),
+/// each with a primitive buffer of an earlier batch where the pool has one.
 fn take_work<V>(
     pool: &mut Vec<Vec<RasterPrim<V>>>,
     range: std::ops::Range<usize>,
     chunk: usize,
 ) -> Vec<Work<V>> {
+    let end = range.end;
     range
         .step_by(chunk)
-        .map(|s| (s, pool.pop().unwrap_or_default()))
+        .map(|s| (s..(s + chunk).min(end), pool.pop().unwrap_or_default()))
         .collect()
 }
 

@@ -412,7 +412,7 @@ impl<'q, V: Varyings> Fragment<'q, V> {
                 if sampler.max_anisotropy > 1.0 {
                     return at.map(|p| sampler.sample_grad(tex, p, dx, dy));
                 }
-                sampler.lod(tex.level_size(0), dx, dy)
+                sampler.lod_to_sample(tex.level_size(0), dx, dy)
             }
             LodRule::Footprint => {
                 let sides = [at[1] - at[0], at[3] - at[2], at[2] - at[0], at[3] - at[1]];

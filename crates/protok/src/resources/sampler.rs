@@ -194,8 +194,27 @@ impl Sampler {
     /// `size` texels (bias and clamps applied).
     #[inline(always)]
     pub fn lod(&self, size: (u32, u32), ddx: Vec2, ddy: Vec2) -> f32 {
-        let s = Vec2::new(size.0 as f32, size.1 as f32);
-        let rho2 = (ddx * s).length_squared().max((ddy * s).length_squared());
+        self.lod_of_rho2(rho2(size, ddx, ddy))
+    }
+
+    /// λ as sampling uses it: [`lod`](Self::lod), except that where λ is known to be at
+    /// most 0 without its log2, it is 0. That is where ρ² ≤ 1 (so log2(ρ²) ≤ 0, in either
+    /// [`LodLog2`] rule) and neither the bias nor the minimum LOD is positive. λ ≤ 0 selects
+    /// magnification of level 0 whatever its value, so the texels and weights are those of
+    /// the exact λ; a texture seen at about its own size or larger skips the log2 call.
+    #[inline(always)]
+    pub(crate) fn lod_to_sample(&self, size: (u32, u32), ddx: Vec2, ddy: Vec2) -> f32 {
+        let rho2 = rho2(size, ddx, ddy);
+        if rho2 <= 1.0 && self.lod_bias <= 0.0 && self.min_lod <= 0.0 {
+            0.0
+        } else {
+            self.lod_of_rho2(rho2)
+        }
+    }
+
+    /// λ for ρ² (the squared longest derivative in texels): bias and clamps applied.
+    #[inline(always)]
+    fn lod_of_rho2(&self, rho2: f32) -> f32 {
         // log2(sqrt(x)) = 0.5 log2(x)
         let log2 = match self.lod_log2 {
             LodLog2::PiecewiseLinear if rho2.is_normal() => {
@@ -235,7 +254,7 @@ impl Sampler {
                 return c;
             }
         }
-        let lambda = self.lod(tex.level_size(0), ddx, ddy);
+        let lambda = self.lod_to_sample(tex.level_size(0), ddx, ddy);
         self.sample_level(tex, uv, lambda)
     }
 
@@ -708,6 +727,14 @@ pub fn cube_direction(face: u32, s: f32, t: f32) -> Vec3 {
     }
 }
 
+/// ρ² of the derivatives of (u, v) along screen x and y in a level-0 texture of `size`
+/// texels: the larger squared length, in texels.
+#[inline(always)]
+fn rho2(size: (u32, u32), ddx: Vec2, ddy: Vec2) -> f32 {
+    let s = Vec2::new(size.0 as f32, size.1 as f32);
+    (ddx * s).length_squared().max((ddy * s).length_squared())
+}
+
 /// Two lerps along u (rows j0 and j0 + 1) by `a`, then one along v by `b`, of the taps
 /// (i0, j0), (i0 + 1, j0), (i0, j0 + 1), (i0 + 1, j0 + 1).
 #[inline(always)]
@@ -786,6 +813,60 @@ mod tests {
         let mid = s.sample_level(&t, Vec2::new(2.0 / 4.0, 0.5), 0.0).x;
         assert!((c1 - 1.0 / 3.0).abs() < 1e-6);
         assert!((mid - 0.5).abs() < 1e-6);
+    }
+
+    /// `lod_to_sample` may return 0 in place of λ only where λ ≤ 0, so sampling picks the
+    /// same levels, filter and weights as with the exact λ: checked over derivatives around
+    /// ρ = 1 (both sides, and exactly 1) and with a NaN component, for biases and minimum
+    /// LODs of either sign and both log2 rules, with `sample_grad` compared bit for bit.
+    #[test]
+    fn lod_to_sample_selects_what_the_exact_lod_selects() {
+        let texels = (0..16 * 16 * 4).map(|i| (i * 37 % 251) as u8).collect();
+        let mut tex = Texture::new(16, 16, ColorFormat::Rgba8Unorm, texels).unwrap();
+        tex.generate_mipmaps();
+        let mut s = 0x2545_f491u32;
+        let mut rnd = move || {
+            s ^= s << 13;
+            s ^= s >> 17;
+            s ^= s << 5;
+            s as f32 / u32::MAX as f32
+        };
+        let mut shortcut = 0;
+        for k in 0..20_000 {
+            // ρ from 0 to 2 texels a pixel (every tenth case exactly 1 along x).
+            let r = if k % 10 == 0 { 1.0 } else { 2.0 * rnd() };
+            let ddx = Vec2::new(r / 16.0, 0.0);
+            let ddy = if k % 7 == 0 {
+                Vec2::new(f32::NAN, 0.0)
+            } else {
+                Vec2::new(0.0, rnd() * r / 16.0)
+            };
+            let sampler = Sampler {
+                lod_bias: [0.0, -0.5, 0.25][k % 3],
+                min_lod: [0.0, -1.0, 0.5, -1000.0][k % 4],
+                lod_log2: [LodLog2::Exact, LodLog2::PiecewiseLinear][k % 2],
+                ..Sampler::TRILINEAR
+            };
+            let exact = sampler.lod((16, 16), ddx, ddy);
+            let fast = sampler.lod_to_sample((16, 16), ddx, ddy);
+            if fast.to_bits() != exact.to_bits() {
+                shortcut += 1;
+                assert!(fast == 0.0 && exact <= 0.0, "λ {exact} taken for {fast}");
+            }
+            assert_eq!(
+                sampler.pick_levels(fast, &tex),
+                sampler.pick_levels(exact, &tex)
+            );
+            let uv = Vec2::new(rnd(), rnd());
+            let a = sampler.sample_grad(&tex, uv, ddx, ddy);
+            let b = sampler.sample_level(&tex, uv, exact);
+            assert_eq!(
+                a.to_array().map(f32::to_bits),
+                b.to_array().map(f32::to_bits)
+            );
+        }
+        // The shortcut was taken, and not everywhere.
+        assert!(shortcut > 1000 && shortcut < 19_000, "{shortcut}");
     }
 
     #[test]

@@ -369,6 +369,11 @@ impl<S: TexelSource, V: PhongInput> FragmentShader for PhongFs<'_, S, V> {
     /// so the colours are the same bit for bit.
     #[inline(always)]
     fn shade_quad(&self, quad: &Quad<V>, live: u8) -> [Option<Vec4>; 4] {
+        // The texture first: sampled after the lighting, with the lighting's values live
+        // across it, phong_tex took 11% longer (a library-only driver, 1 thread: 89.9
+        // against 80.9 ms a frame, the same pixels).
+        let albedo =
+            Fragment::new(quad, 0).texture_quad(&self.sampler, self.albedo, |v| v.surface().2);
         // Written out rather than `array::map`, which the compiler left as a call copying
         // the lanes through the stack (3.9% of the shadow workload, with store-forwarding
         // stalls).
@@ -394,8 +399,6 @@ impl<S: TexelSource, V: PhongInput> FragmentShader for PhongFs<'_, S, V> {
             }
         }
         let lit = f32x4::new(lit);
-        let albedo =
-            Fragment::new(quad, 0).texture_quad(&self.sampler, self.albedo, |v| v.surface().2);
         // albedo * (ambient + lit * ndl * 1) + lit * spec * 0.5, per channel.
         let diffuse = f32x4::splat(0.1) + lit * ndl * f32x4::ONE;
         let specular = lit * spec * f32x4::HALF;

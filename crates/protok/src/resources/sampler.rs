@@ -202,6 +202,7 @@ impl Sampler {
     /// [`LodLog2`] rule) and neither the bias nor the minimum LOD is positive. λ ≤ 0 selects
     /// magnification of level 0 whatever its value, so the texels and weights are those of
     /// the exact λ; a texture seen at about its own size or larger skips the log2 call.
+    /// Every sampling path with (u, v) derivatives (2D, array, cube) takes λ from here.
     #[inline(always)]
     pub(crate) fn lod_to_sample(&self, size: (u32, u32), ddx: Vec2, ddy: Vec2) -> f32 {
         let rho2 = rho2(size, ddx, ddy);
@@ -311,7 +312,7 @@ impl Sampler {
     ) -> Vec4 {
         let n = tex.layers(0) as i32;
         let l = floor_i32(layer + 0.5).clamp(0, n - 1) as u32;
-        let lambda = self.lod(tex.level_size(0), ddx, ddy);
+        let lambda = self.lod_to_sample(tex.level_size(0), ddx, ddy);
         self.with_levels(lambda, tex, |level, f| self.filter_2d(tex, level, uv, l, f))
     }
 
@@ -341,7 +342,7 @@ impl Sampler {
         let (w, h) = tex.level_size(0);
         let du = cube_face_uv(face, dir + ddx) - uv;
         let dv = cube_face_uv(face, dir + ddy) - uv;
-        let lambda = self.lod((w, h), du, dv);
+        let lambda = self.lod_to_sample((w, h), du, dv);
         self.with_levels(lambda, tex, |level, f| {
             self.filter_cube(tex, level, face, uv, f)
         })

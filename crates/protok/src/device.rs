@@ -13,7 +13,7 @@ use crate::input::{assemble_reusing, main_vertices, Assembled, Draw};
 use crate::limits::Limits;
 use crate::pipeline::{Pipeline, PrimitiveKind, Viewport, MAX_CLIP_DISTANCES, MAX_COLOR_TARGETS};
 use crate::raster::{
-    rasterize, tile_origin, BackEnd, DepthCtx, RasterStats, TargetCtx, TileTargets,
+    rasterize, tile_origin, BackEnd, DepthCtx, RasterStats, TargetCtx, TileClear, TileTargets,
 };
 use crate::resources::target::{ColorTarget, DepthStencilTarget, TileGrid, TILE_PIXELS};
 use crate::reuse::{capacity_bytes, BufferCache};
@@ -1303,6 +1303,9 @@ fn raster_tiles<FS: FragmentShader, const M: u8>(
         .into_par_iter()
         .enumerate()
         .map(|(t, mut tile)| {
+            // The deferred clears first, while the tile's slices come into cache.
+            let clear = tile.clear;
+            clear.apply(&mut tile);
             let mut st = RasterStats::default();
             let job = TileJob {
                 fs,
@@ -1549,26 +1552,35 @@ fn back_end<FS: FragmentShader>(targets: &RenderTargets, p: &Pipeline, vp: &View
     }
 }
 
-/// Splits every bound target into per-tile slices.
+/// Splits every bound target into per-tile slices, each with the targets' pending clears
+/// (which the draw takes over: its tiles write them before their primitives).
 fn split_tiles<'a>(targets: &'a mut RenderTargets, grid: &TileGrid) -> Vec<TileTargets<'a>> {
     let n = grid.tile_count();
+    let mut clear = TileClear::default();
     let mut color_iters: Vec<_> = targets
         .colors
         .iter_mut()
-        .map(|c| {
+        .zip(clear.colors.iter_mut())
+        .map(|(c, cc)| {
             let bpp = c.format.bytes_per_pixel();
-            c.data.chunks_mut(TILE_PIXELS * bpp)
+            let (data, pending) = c.tiles_for_draw();
+            *cc = pending;
+            data.chunks_mut(TILE_PIXELS * bpp)
         })
         .collect();
     let (mut depth_iter, mut stencil_iter) = match targets.depth.as_deref_mut() {
-        Some(d) => (
-            Some(d.depth.chunks_mut(TILE_PIXELS)),
-            if d.stencil.is_empty() {
-                None
-            } else {
-                Some(d.stencil.chunks_mut(TILE_PIXELS))
-            },
-        ),
+        Some(d) => {
+            let t = d.tiles_for_draw();
+            (clear.depth, clear.stencil) = (t.clear_depth, t.clear_stencil);
+            (
+                Some(t.depth.chunks_mut(TILE_PIXELS)),
+                if t.stencil.is_empty() {
+                    None
+                } else {
+                    Some(t.stencil.chunks_mut(TILE_PIXELS))
+                },
+            )
+        }
         None => (None, None),
     };
     (0..n)
@@ -1580,6 +1592,7 @@ fn split_tiles<'a>(targets: &'a mut RenderTargets, grid: &TileGrid) -> Vec<TileT
                 colors: color_iters.iter_mut().filter_map(|it| it.next()).collect(),
                 depth: depth_iter.as_mut().and_then(|it| it.next()),
                 stencil: stencil_iter.as_mut().and_then(|it| it.next()),
+                clear,
             }
         })
         .collect()

@@ -8,9 +8,9 @@
 //! coverage. Fragments are then shaded in 2x2 quads (helper lanes interpolated for
 //! derivatives), with the early depth test whenever the shader cannot change its outcome.
 use crate::merge::{apply_write_mask, blend, depth_test, stencil_test, stencil_write};
-use crate::pipeline::{BlendState, CompareFunction, StencilState};
+use crate::pipeline::{BlendState, CompareFunction, StencilState, MAX_COLOR_TARGETS};
 use crate::resources::format::{rgba8_quad_to_f32, unorm8x4_quad, ColorFormat, DepthFormat};
-use crate::resources::target::{TILE_SHIFT, TILE_SIZE};
+use crate::resources::target::{ClearPixel, TILE_SHIFT, TILE_SIZE};
 use crate::setup::{block_inside, block_outside, RasterPrim, SUBPIXEL};
 use crate::shader::{FragmentOutput, FragmentShader, Quad};
 use crate::varyings::{Varyings, Weights};
@@ -76,6 +76,34 @@ pub(crate) struct TileTargets<'a> {
     pub colors: Vec<&'a mut [u8]>,
     pub depth: Option<&'a mut [u32]>,
     pub stencil: Option<&'a mut [u8]>,
+    /// Deferred clears the tile receives before its first primitive.
+    pub clear: TileClear,
+}
+
+/// The deferred clears of a draw's targets (the same for every tile): per colour target
+/// (in binding order) its clear pixel, and the depth key and stencil value.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct TileClear {
+    pub colors: [Option<ClearPixel>; MAX_COLOR_TARGETS],
+    pub depth: Option<u32>,
+    pub stencil: Option<u8>,
+}
+
+impl TileClear {
+    /// Writes the clears into one tile's slices.
+    pub fn apply(&self, tile: &mut TileTargets) {
+        for (c, px) in tile.colors.iter_mut().zip(&self.colors) {
+            if let Some(px) = px {
+                px.fill(c);
+            }
+        }
+        if let (Some(d), Some(k)) = (tile.depth.as_deref_mut(), self.depth) {
+            d.fill(k);
+        }
+        if let (Some(s), Some(v)) = (tile.stencil.as_deref_mut(), self.stencil) {
+            s.fill(v);
+        }
+    }
 }
 
 /// Counters of the back end (summed over tiles; the sum is independent of scheduling).

@@ -1228,3 +1228,188 @@ fn the_portable_back_end_gives_the_bits_of_every_specialisation() {
     // Blends x masks x shaders, times the (depth, stencil, format) combinations.
     assert_eq!(checked, 3 * 2 * 3 * (2 + 2 + 1));
 }
+
+/// Clears are deferred into the next draw's tiles. Whatever a target held before, after a
+/// clear every read sees the cleared value at once; the next draw tests against it (depth
+/// and stencil) and leaves it in every pixel it does not write: in tiles with no primitive,
+/// in the partial tiles at the right and bottom edges, in every colour format. A target
+/// bound beside it without a clear keeps its own contents.
+#[test]
+fn deferred_clears_reach_every_pixel_and_every_test() {
+    let (w, h) = (150u32, 90u32);
+    let inside = |x: u32, y: u32| (10..20).contains(&x) && (70..80).contains(&y);
+    let formats = [
+        ColorFormat::Rgba8Unorm,
+        ColorFormat::R8Unorm,
+        ColorFormat::Rgb8Unorm,
+        ColorFormat::Rgba16Float,
+        ColorFormat::Rgba32Float,
+    ];
+    let encode = |f: ColorFormat, c: Vec4| {
+        let mut px = vec![0u8; f.bytes_per_pixel()];
+        f.encode(c, &mut px);
+        px
+    };
+    let (cleared, drawn) = (
+        Vec4::new(0.5, 0.25, 1.0, 0.75),
+        Vec4::new(1.0, 0.0, 0.5, 1.0),
+    );
+    let key = |z: f32| {
+        let f = DepthFormat::D24UnormS8Uint;
+        f.dequantize(f.quantize(z))
+    };
+    let mut rng = Rng::new(11);
+    for f in formats {
+        // Colour target 0 (format `f`) is drawn; target 1 is bound but not written.
+        for clear in [[true, false], [false, true]] {
+            let mut c = [
+                ColorTarget::new(w, h, f).unwrap(),
+                ColorTarget::new(w, h, ColorFormat::Rgba8Unorm).unwrap(),
+            ];
+            // Stale contents everywhere: random colours, depth 0.2 and stencil 3.
+            let mut stale = Vec::new();
+            for t in c.iter_mut() {
+                let bpp = t.format().bytes_per_pixel();
+                let bytes: Vec<u8> = (0..w * h * bpp as u32)
+                    .map(|_| (rng.next_u64() >> 56) as u8)
+                    .collect();
+                t.write_pixels(&bytes).unwrap();
+                stale.push(bytes);
+            }
+            let mut ds = DepthStencilTarget::new(w, h, DepthFormat::D24UnormS8Uint).unwrap();
+            let mut p = Pipeline::default();
+            p.depth_stencil.depth_compare = CompareFunction::Always;
+            p.depth_stencil.depth_write = true;
+            let mut replace = StencilState::default();
+            replace.front.pass_op = StencilOp::Replace;
+            replace.back.pass_op = StencilOp::Replace;
+            replace.reference = 3;
+            p.depth_stencil.stencil = Some(replace);
+            draw_full(
+                &mut RenderTargets::new().depth(&mut ds),
+                &p,
+                &Solid(drawn),
+                0.2,
+            );
+            assert_eq!((ds.depth(5, 5), ds.stencil(5, 5)), (key(0.2), 3));
+            // The clears.
+            for (t, &cl) in c.iter_mut().zip(&clear) {
+                if cl {
+                    t.clear(cleared);
+                }
+            }
+            ds.clear_depth(0.6);
+            ds.clear_stencil(7);
+            let fmts = [f, ColorFormat::Rgba8Unorm];
+            let outside = |k: usize, x: u32, y: u32| -> Vec<u8> {
+                if clear[k] {
+                    encode(fmts[k], cleared)
+                } else {
+                    let bpp = fmts[k].bytes_per_pixel();
+                    let i = (y * w + x) as usize * bpp;
+                    stale[k][i..i + bpp].to_vec()
+                }
+            };
+            for (x, y) in [(0, 0), (149, 89), (64, 64), (130, 5)] {
+                for (k, t) in c.iter().enumerate() {
+                    assert_eq!(
+                        t.pixel_bytes(x, y),
+                        outside(k, x, y),
+                        "{f:?} before the draw"
+                    );
+                }
+                assert_eq!((ds.depth(x, y), ds.stencil(x, y)), (key(0.6), 7));
+            }
+            // A rectangle at depth 0.5 that passes only against the cleared depth (0.6, not
+            // 0.2) and the cleared stencil (7, not 3), then one at 0.7 behind the clear.
+            let mut p = Pipeline::default();
+            p.depth_stencil = DepthStencilState::LESS_WRITE;
+            let mut equal7 = StencilState::default();
+            equal7.front.compare = CompareFunction::Equal;
+            equal7.back.compare = CompareFunction::Equal;
+            equal7.front.pass_op = StencilOp::IncrementClamp;
+            equal7.back.pass_op = StencilOp::IncrementClamp;
+            equal7.reference = 7;
+            p.depth_stencil.stencil = Some(equal7);
+            for (z, r) in [
+                (0.5, [10.0, 70.0, 20.0, 80.0]),
+                (0.7, [100.0, 10.0, 140.0, 50.0]),
+            ] {
+                let mut verts = px_tris(&px_rect(r[0], r[1], r[2], r[3]), w, h, drawn);
+                for v in verts.iter_mut() {
+                    v.pos.z = z;
+                }
+                let (c0, c1) = c.split_at_mut(1);
+                let mut t = RenderTargets::new()
+                    .color(&mut c0[0])
+                    .color(&mut c1[0])
+                    .depth(&mut ds);
+                device()
+                    .draw(&mut t, &p, &Pass, &Solid(drawn), &Draw::new(&verts))
+                    .unwrap();
+            }
+            for y in 0..h {
+                for x in 0..w {
+                    let (want0, z, s) = if inside(x, y) {
+                        (encode(f, drawn), key(0.5), 8)
+                    } else {
+                        (outside(0, x, y), key(0.6), 7)
+                    };
+                    assert_eq!(c[0].pixel_bytes(x, y), want0, "{f:?} {clear:?} ({x}, {y})");
+                    assert_eq!(
+                        c[1].pixel_bytes(x, y),
+                        outside(1, x, y),
+                        "{clear:?} ({x}, {y})"
+                    );
+                    assert_eq!((ds.depth(x, y), ds.stencil(x, y)), (z, s), "({x}, {y})");
+                }
+            }
+        }
+    }
+}
+
+/// A clear that no draw consumes is what every read returns (rows, images, pixels, the
+/// shadow-map fetch); an upload after a clear replaces it, and a clone keeps it.
+#[test]
+fn pending_clears_read_back_and_give_way_to_uploads() {
+    let (w, h) = (70u32, 3u32);
+    let mut t = ColorTarget::new(w, h, ColorFormat::Rgba8Unorm).unwrap();
+    let image: Vec<u8> = (0..w * h * 4).map(|i| (i * 7 % 251) as u8).collect();
+    t.write_pixels(&image).unwrap();
+    t.clear(Vec4::new(0.0, 1.0, 0.0, 1.0));
+    let green: Vec<u8> = [0u8, 255, 0, 255].repeat((w * h) as usize);
+    assert_eq!(t.read_rgba8(), green);
+    assert_eq!(t.clone().read_rgba8(), green);
+    let mut row = vec![0u8; w as usize * 4];
+    t.read_row(2, &mut row).unwrap();
+    assert_eq!(row, green[..row.len()]);
+    assert!(t
+        .read_linear()
+        .iter()
+        .all(|&c| c == Vec4::new(0.0, 1.0, 0.0, 1.0)));
+    assert_eq!(t.fetch(0, 69, 2), Vec4::new(0.0, 1.0, 0.0, 1.0));
+    t.write_pixels(&image).unwrap();
+    assert_eq!(t.read_rgba8(), image);
+
+    let mut d = DepthStencilTarget::new(w, h, DepthFormat::D32Float).unwrap();
+    d.clear_depth(0.375);
+    d.clear_stencil(9); // No stencil aspect: no effect.
+    assert!(d.read_depth().iter().all(|&z| z == 0.375));
+    assert!(d.read_stencil().iter().all(|&s| s == 0));
+    assert_eq!(
+        d.fetch_footprint(0, [3, 4], [1, 2], 0),
+        [Vec4::splat(0.375); 4]
+    );
+    let shadow = Sampler {
+        compare: Some(CompareFunction::LessEqual),
+        ..Sampler::default()
+    };
+    assert_eq!(
+        shadow.sample_compare(&d, protok::glam::Vec2::new(0.5, 0.5), 0.37),
+        1.0
+    );
+    assert_eq!(
+        shadow.sample_compare(&d, protok::glam::Vec2::new(0.5, 0.5), 0.38),
+        0.0
+    );
+}

@@ -81,12 +81,61 @@ impl TileGrid {
     }
 }
 
+/// One encoded pixel of a colour format: the value a deferred clear gives every pixel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct ClearPixel {
+    bytes: [u8; 16],
+    bpp: usize,
+}
+
+impl ClearPixel {
+    /// `color` encoded by `format`.
+    fn new(format: ColorFormat, color: Vec4) -> Self {
+        let bpp = format.bytes_per_pixel();
+        let mut bytes = [0u8; 16];
+        format.encode(color, &mut bytes[..bpp]);
+        ClearPixel { bytes, bpp }
+    }
+
+    /// The stored bytes.
+    pub(crate) fn bytes(&self) -> &[u8] {
+        &self.bytes[..self.bpp]
+    }
+
+    /// Writes the pixel over all of `dst` (whole pixels): a run of pixels built once, then
+    /// copied in runs, rather than one small copy per pixel.
+    pub(crate) fn fill(&self, dst: &mut [u8]) {
+        // 192 bytes: a multiple of every pixel size (1, 2, 3, 4, 8, 16).
+        const RUN: usize = 192;
+        let mut run = [0u8; RUN];
+        for px in run.chunks_exact_mut(self.bpp) {
+            px.copy_from_slice(self.bytes());
+        }
+        let mut chunks = dst.chunks_exact_mut(RUN);
+        for c in &mut chunks {
+            c.copy_from_slice(&run);
+        }
+        // The rest is whole pixels, so a prefix of the run.
+        let rest = chunks.into_remainder();
+        let n = rest.len();
+        rest.copy_from_slice(&run[..n]);
+    }
+}
+
 /// A colour render target (also readable as a texture by a later pass).
+///
+/// A clear is deferred, as a GPU's fast clear is: [`clear`](Self::clear) records the value,
+/// every read sees it, and the next draw into the target writes it tile by tile, each tile
+/// just before its primitives (while it is in cache), instead of a separate pass over the
+/// whole target.
 #[derive(Clone, Debug)]
 pub struct ColorTarget {
     pub(crate) grid: TileGrid,
     pub(crate) format: ColorFormat,
-    pub(crate) data: Vec<u8>,
+    /// Tiled pixels; stale while `pending` is set.
+    data: Vec<u8>,
+    /// A clear not yet written into `data`: every pixel holds this value.
+    pending: Option<ClearPixel>,
 }
 
 impl ColorTarget {
@@ -105,6 +154,7 @@ impl ColorTarget {
             grid,
             format,
             data: vec![0; bytes],
+            pending: None,
         })
     }
 
@@ -125,24 +175,33 @@ impl ColorTarget {
         self.grid
     }
 
-    /// Fills every pixel with `color` (linear; encoded by the format).
+    /// Fills every pixel with `color` (linear; encoded by the format). Deferred: the value is
+    /// recorded now, and reads see it at once; the next draw writes it into each tile just
+    /// before the tile's primitives.
+    ///
+    /// ```
+    /// use protok::{ColorFormat, ColorTarget};
+    /// use protok::glam::Vec4;
+    /// let mut t = ColorTarget::new(70, 70, ColorFormat::Rgba8Unorm).unwrap();
+    /// t.clear(Vec4::new(1.0, 0.5, 0.0, 1.0));
+    /// assert_eq!(t.pixel_bytes(69, 3), [255, 128, 0, 255]);
+    /// assert_eq!(t.pixel(0, 0), Vec4::new(1.0, 128.0 / 255.0, 0.0, 1.0));
+    /// ```
     pub fn clear(&mut self, color: Vec4) {
-        let bpp = self.format.bytes_per_pixel();
-        let mut px = [0u8; 16];
-        self.format.encode(color, &mut px[..bpp]);
-        // One pixel, then the filled prefix copied onto the rest, doubling: a few large
-        // copies instead of one small copy per pixel.
-        let n = self.data.len();
-        if n == 0 {
-            return;
+        self.pending = Some(ClearPixel::new(self.format, color));
+    }
+
+    /// Writes a pending clear into the pixels.
+    fn settle(&mut self) {
+        if let Some(px) = self.pending.take() {
+            px.fill(&mut self.data);
         }
-        self.data[..bpp].copy_from_slice(&px[..bpp]);
-        let mut filled = bpp;
-        while filled < n {
-            let len = filled.min(n - filled);
-            self.data.copy_within(..len, filled);
-            filled += len;
-        }
+    }
+
+    /// The tiled pixels for a draw to write, and the clear (if any) that each tile must
+    /// receive before its primitives: the draw takes over the pending clear.
+    pub(crate) fn tiles_for_draw(&mut self) -> (&mut [u8], Option<ClearPixel>) {
+        (&mut self.data, self.pending.take())
     }
 
     /// Uploads an image of stored-format pixels, row-major from the top row
@@ -159,6 +218,8 @@ impl ColorTarget {
                 self.format
             )));
         }
+        // Settled first: the pixels of partial tiles outside the image keep the clear.
+        self.settle();
         let row = self.width() as usize * bpp;
         for (y, src) in bytes.chunks_exact(row).enumerate() {
             for (x0, n) in self.grid.row_spans() {
@@ -194,6 +255,10 @@ impl ColorTarget {
                 self.height()
             )));
         }
+        if let Some(px) = &self.pending {
+            px.fill(out);
+            return Ok(());
+        }
         for (x0, n) in self.grid.row_spans() {
             let i = self.grid.index(x0, y) * bpp;
             let j = x0 as usize * bpp;
@@ -206,7 +271,11 @@ impl ColorTarget {
     pub fn pixel_bytes(&self, x: u32, y: u32) -> &[u8] {
         let bpp = self.format.bytes_per_pixel();
         let i = self.grid.index(x, y) * bpp;
-        &self.data[i..i + bpp]
+        let px = &self.data[i..i + bpp];
+        match &self.pending {
+            Some(c) => c.bytes(),
+            None => px,
+        }
     }
 
     /// Pixel (x, y) decoded to linear RGBA. Panics if (x, y) is outside the target.
@@ -323,14 +392,31 @@ pub fn save_exr_linear(path: &Path, width: u32, height: u32, px: &[Vec4]) -> Res
 }
 
 /// A depth buffer with an optional stencil aspect (also usable as a shadow map).
+///
+/// Clears are deferred as a [`ColorTarget`]'s are: reads see them at once, and the next draw
+/// writes them tile by tile.
 #[derive(Clone, Debug)]
 pub struct DepthStencilTarget {
     pub(crate) grid: TileGrid,
     pub(crate) format: DepthFormat,
-    /// Depth keys ([`DepthFormat::quantize`]), tiled.
-    pub(crate) depth: Vec<u32>,
-    /// Stencil values, tiled (empty without a stencil aspect).
-    pub(crate) stencil: Vec<u8>,
+    /// Depth keys ([`DepthFormat::quantize`]), tiled; stale while `pending_depth` is set.
+    depth: Vec<u32>,
+    /// Stencil values, tiled (empty without a stencil aspect); stale while
+    /// `pending_stencil` is set.
+    stencil: Vec<u8>,
+    /// A depth clear not yet written: every key is this one.
+    pending_depth: Option<u32>,
+    /// A stencil clear not yet written: every value is this one.
+    pending_stencil: Option<u8>,
+}
+
+/// What a draw writes into a depth-stencil target's tiles: the keys, the stencil values
+/// (empty without a stencil aspect) and the clears each tile receives first.
+pub(crate) struct DepthTiles<'a> {
+    pub depth: &'a mut [u32],
+    pub stencil: &'a mut [u8],
+    pub clear_depth: Option<u32>,
+    pub clear_stencil: Option<u8>,
 }
 
 impl DepthStencilTarget {
@@ -354,6 +440,8 @@ impl DepthStencilTarget {
             } else {
                 Vec::new()
             },
+            pending_depth: None,
+            pending_stencil: None,
         })
     }
 
@@ -374,15 +462,43 @@ impl DepthStencilTarget {
         self.grid
     }
 
-    /// Sets every depth value (clamped to [0, 1]).
+    /// Sets every depth value (clamped to [0, 1]). Deferred like [`ColorTarget::clear`].
+    ///
+    /// ```
+    /// use protok::{DepthFormat, DepthStencilTarget};
+    /// let mut d = DepthStencilTarget::new(70, 70, DepthFormat::D32Float).unwrap();
+    /// d.clear_depth(0.25);
+    /// assert_eq!(d.depth(69, 69), 0.25);
+    /// assert_eq!(d.depth_clamped(-5, 80), 0.25);
+    /// ```
     pub fn clear_depth(&mut self, z: f32) {
-        let k = self.format.quantize(z);
-        self.depth.fill(k);
+        self.pending_depth = Some(self.format.quantize(z));
     }
 
-    /// Sets every stencil value (no effect without a stencil aspect).
+    /// Sets every stencil value (no effect without a stencil aspect). Deferred like
+    /// [`ColorTarget::clear`].
     pub fn clear_stencil(&mut self, s: u8) {
-        self.stencil.fill(s);
+        if !self.stencil.is_empty() {
+            self.pending_stencil = Some(s);
+        }
+    }
+
+    /// The tiled keys and stencil values for a draw to write, with the clears each tile must
+    /// receive before its primitives: the draw takes over the pending clears.
+    pub(crate) fn tiles_for_draw(&mut self) -> DepthTiles<'_> {
+        DepthTiles {
+            depth: &mut self.depth,
+            stencil: &mut self.stencil,
+            clear_depth: self.pending_depth.take(),
+            clear_stencil: self.pending_stencil.take(),
+        }
+    }
+
+    /// The stored key at tiled index `i` (a pending clear's key while there is one).
+    #[inline(always)]
+    fn key(&self, i: usize) -> u32 {
+        let k = self.depth[i];
+        self.pending_depth.unwrap_or(k)
     }
 
     /// Depth at pixel (x, y). Panics if outside the target.
@@ -391,7 +507,7 @@ impl DepthStencilTarget {
             x < self.width() && y < self.height(),
             "pixel ({x}, {y}) outside the target"
         );
-        self.format.dequantize(self.depth[self.grid.index(x, y)])
+        self.format.dequantize(self.key(self.grid.index(x, y)))
     }
 
     /// Stored depth at an integer texel, coordinates clamped to the edge (shadow-map fetch).
@@ -399,7 +515,7 @@ impl DepthStencilTarget {
     pub fn depth_clamped(&self, x: i32, y: i32) -> f32 {
         let x = x.clamp(0, self.width() as i32 - 1) as u32;
         let y = y.clamp(0, self.height() as i32 - 1) as u32;
-        self.format.dequantize(self.depth[self.grid.index(x, y)])
+        self.format.dequantize(self.key(self.grid.index(x, y)))
     }
 
     /// The stored depths at (xs[0], ys[0]), (xs[1], ys[0]), (xs[0], ys[1]), (xs[1], ys[1]),
@@ -412,7 +528,7 @@ impl DepthStencilTarget {
         let at = [(x0, y0), (x1, y0), (x0, y1), (x1, y1)];
         let mut out = [0.0; 4];
         for (o, (x, y)) in out.iter_mut().zip(at) {
-            *o = self.format.dequantize(self.depth[self.grid.index(x, y)]);
+            *o = self.format.dequantize(self.key(self.grid.index(x, y)));
         }
         out
     }
@@ -426,7 +542,8 @@ impl DepthStencilTarget {
         if self.stencil.is_empty() {
             0
         } else {
-            self.stencil[self.grid.index(x, y)]
+            let s = self.stencil[self.grid.index(x, y)];
+            self.pending_stencil.unwrap_or(s)
         }
     }
 
@@ -435,7 +552,7 @@ impl DepthStencilTarget {
         let mut out = Vec::with_capacity((self.width() * self.height()) as usize);
         for y in 0..self.height() {
             for x in 0..self.width() {
-                out.push(self.format.dequantize(self.depth[self.grid.index(x, y)]));
+                out.push(self.format.dequantize(self.key(self.grid.index(x, y))));
             }
         }
         out

@@ -2,9 +2,14 @@
 """Run protok and Mesa's llvmpipe on the same benchmark workloads, interleaved, and print the
 ratio table (protok time / llvmpipe time; below 1.0 means protok is faster).
 
-Usage: scripts/compare_llvmpipe.py [--anchor DIR] [--rounds N] [--frames N] [--threads 1 2]
+Usage: scripts/compare_llvmpipe.py [--anchor DIR] [--rounds N] [--frames N] [--threads 1 2] [--single]
 The anchor DIR holds llvmpipe's bench.py (run its setup.sh once first). protok must be built:
 cargo build --release -p protok-cli.
+Thread counts are as the two benches define them: protok's N workers plus the calling thread
+(which sets up batches and takes tiles beside them), llvmpipe's N rasterizer threads plus the
+calling thread (vertex processing and binning). `--single` adds rows with one thread each:
+protok with one worker and no overlap (`--threads 1 --no-overlap`: the calling thread waits),
+llvmpipe with LP_NUM_THREADS=0 (everything on the calling thread); its rows say "single".
 For each thread count and workload the two run alternately (A, B, A, B, ...), `--rounds` times;
 the reported ratio is the median of the per-round ratios, because these machines drift by
 1.3-1.6x over minutes.
@@ -29,18 +34,23 @@ def main():
     ap.add_argument("--frames", type=int, default=5)
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--only", action="append", choices=WORKLOADS + list(VARIANTS))
+    ap.add_argument("--single", action="store_true",
+                    help="also one thread each: protok --threads 1 --no-overlap, llvmpipe --threads 0")
     a = ap.parse_args()
     protok = os.path.join(ROOT, "target", "release", "protok")
     bench_py = os.path.join(a.anchor, "bench.py")
     names = a.only or WORKLOADS
     rows = []
-    for t in a.threads:
+    modes = [(str(t), ["--threads", str(t)], str(t)) for t in a.threads]
+    if a.single:
+        modes.append(("single", ["--threads", "1", "--no-overlap"], "0"))
+    for t, ours_args, peer_threads in modes:
         for n in names:
             ratios, ours, peers = [], [], []
             for _ in range(a.rounds):
-                p = run_json([protok, "bench", "--json", "--workload", n, "--threads", str(t),
+                p = run_json([protok, "bench", "--json", "--workload", n, *ours_args,
                               "--frames", str(a.frames)])[0]
-                l = run_json([sys.executable, bench_py, "--threads", str(t), "--only", VARIANTS.get(n, n),
+                l = run_json([sys.executable, bench_py, "--threads", peer_threads, "--only", VARIANTS.get(n, n),
                               "--frames", str(a.frames)])[0]
                 ours.append(p["median_ms"]); peers.append(l["median_ms"])
                 ratios.append(p["median_ms"] / l["median_ms"])

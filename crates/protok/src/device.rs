@@ -228,11 +228,13 @@ impl Device {
     /// The same device, whose draws overlap their stages (`true`, the default) or run them
     /// one after another (`false`). A large draw runs in batches of primitives; with overlap,
     /// the workers run the back end of one batch while the thread that called the draw runs
-    /// the front end (clipping, set-up, binning) of the next one, and workers that finish
-    /// early join it. This is how llvmpipe's calling thread bins while its rasterizer
-    /// threads run, so a device of `n` workers keeps up to `n + 1` threads busy; without
-    /// overlap it uses its `n` workers only. The batches' back ends still run in submission
-    /// order, so frames are the same bits either way.
+    /// the front end (clipping, set-up, binning) of the next one, and whoever finishes first
+    /// joins the other's work: workers take the front end's chunks, and the calling thread
+    /// takes the back end's tiles (the last batch's too). This is how llvmpipe's calling
+    /// thread bins while its rasterizer threads run, so a device of `n` workers keeps up to
+    /// `n + 1` threads busy; without overlap it uses its `n` workers only. The batches' back
+    /// ends still run in submission order, and each tile is independent of who runs it, so
+    /// frames are the same bits either way.
     ///
     /// ```
     /// use protok::Device;
@@ -716,13 +718,11 @@ impl Device {
         })
     }
 
-    /// The front end of the batch in `work` on this thread, beside the back
-    /// end of the previous batch's chunks `prev`, when there are some, on the workers. A
-    /// worker with no tiles left takes the batch's remaining chunks too: one spawned job
-    /// runs the back end and then takes chunks, and one job more per other worker only takes
-    /// chunks (rayon's workers steal the back end's tiles before they start a job from
-    /// outside the pool, so tiles come first). Each chunk's result lands in its own slot,
-    /// so who ran it does not matter.
+    /// The front end of the batch in `work` on this thread, beside the back end of the
+    /// previous batch's chunks `prev`, when there are some, on the workers. Each worker takes
+    /// tiles while there are some, then the batch's remaining chunks; this thread takes
+    /// chunks, then the remaining tiles. Each chunk's result lands in its own slot and each
+    /// tile owns its slices, so who ran which does not matter.
     fn front_beside_back<S, FS, const D: usize>(
         &self,
         src: &S,
@@ -772,24 +772,37 @@ impl Device {
                 }
             }
         };
-        // Jobs that only take chunks: one per worker not running the back end, and no more
-        // than the chunks this thread leaves.
+        // One job per worker: each takes the previous batch's tiles while there are some,
+        // then this batch's chunks; this thread takes chunks first, then tiles. The back
+        // end's tiles and the front end's chunks are independent, so every thread stays busy
+        // until both are done. Without a back end, no more jobs than the chunks this thread
+        // leaves.
+        let back = back.map(|(be, prev, tiles)| (be, prev, TileQueue::new(tiles)));
+        let stats = Mutex::new(RasterStats::default());
+        let tiles = || {
+            if let Some((be, prev, queue)) = &back {
+                let st = raster_batch(fs, be, prev, queue, portable);
+                lock(&stats).add(&st);
+            }
+        };
         let workers = self.pool.current_num_threads();
-        let helpers = (workers - usize::from(back.is_some())).min(n.saturating_sub(1));
-        let mut stats = RasterStats::default();
-        let (take, stats_out) = (&take_chunks, &mut stats);
+        let jobs = if back.is_some() {
+            workers
+        } else {
+            workers.min(n.saturating_sub(1))
+        };
+        let (take, tiles) = (&take_chunks, &tiles);
         self.pool.in_place_scope(|scope| {
-            if let Some((be, prev, tiles)) = back {
+            for _ in 0..jobs {
                 scope.spawn(move |_| {
-                    *stats_out = raster_batch(fs, be, prev, tiles, portable);
+                    tiles();
                     take();
                 });
             }
-            for _ in 0..helpers {
-                scope.spawn(move |_| take());
-            }
             take();
+            tiles();
         });
+        let stats = stats.into_inner().unwrap_or_else(|e| e.into_inner());
         run.stats.raster.add(&stats);
         if let Some(prev) = prev {
             recycle(&mut run.prim_pool, prev);
@@ -848,12 +861,27 @@ impl Device {
         let Some((targets, grid, _, be)) = run.raster.as_mut() else {
             return;
         };
-        let tiles = split_tiles(targets, grid);
+        let queue = TileQueue::new(split_tiles(targets, grid));
         let (fs, be, portable): (&FS, &BackEnd, bool) = (run.fs, be, self.portable);
-        let stats = self
-            .pool
-            .install(|| raster_batch(fs, be, &chunks, tiles, portable));
-        run.stats.raster.add(&stats);
+        // The tiles are taken by one job per worker and, with overlap, by this thread too
+        // (without, the stages run on the workers only).
+        let stats = Mutex::new(RasterStats::default());
+        let work = || {
+            let st = raster_batch(fs, be, &chunks, &queue, portable);
+            lock(&stats).add(&st);
+        };
+        let work = &work;
+        self.pool.in_place_scope(|scope| {
+            for _ in 0..self.pool.current_num_threads() {
+                scope.spawn(move |_| work());
+            }
+            if self.overlap {
+                work();
+            }
+        });
+        run.stats
+            .raster
+            .add(&stats.into_inner().unwrap_or_else(|e| e.into_inner()));
         recycle(&mut run.prim_pool, chunks);
     }
 }
@@ -969,7 +997,7 @@ fn raster_batch<FS: FragmentShader>(
     fs: &FS,
     be: &BackEnd,
     chunks: &[Chunk<FS::Varyings>],
-    tiles: Vec<TileTargets>,
+    tiles: &TileQueue,
     portable: bool,
 ) -> RasterStats {
     use crate::raster::merge_kind::{BLEND_RGBA8, DEPTH, FAST_RGBA8, STENCIL};
@@ -1290,37 +1318,64 @@ impl<V: Varyings> FragmentShader for NoFragments<V> {
     }
 }
 
-/// The back end: every tile, in parallel, runs its bins of every chunk in order.
+/// A batch's tiles, each taken once by whichever thread asks next: the calling thread and
+/// the workers take them alike. Tiles are independent (each owns its slices of the
+/// targets), so who runs a tile does not change a bit.
+struct TileQueue<'a> {
+    tiles: Vec<Mutex<Option<TileTargets<'a>>>>,
+    next: AtomicUsize,
+}
+
+impl<'a> TileQueue<'a> {
+    fn new(tiles: Vec<TileTargets<'a>>) -> Self {
+        TileQueue {
+            tiles: tiles.into_iter().map(|t| Mutex::new(Some(t))).collect(),
+            next: AtomicUsize::new(0),
+        }
+    }
+
+    /// The next tile not yet taken, with its index.
+    fn take(&self) -> Option<(usize, TileTargets<'a>)> {
+        loop {
+            let t = self.next.fetch_add(1, Ordering::Relaxed);
+            let slot = self.tiles.get(t)?;
+            if let Some(tile) = lock(slot).take() {
+                return Some((t, tile));
+            }
+        }
+    }
+}
+
+/// A mutex's value; a panic elsewhere while it was held leaves it usable.
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// The back end on this thread: tiles taken from `tiles` until none is left, each running
+/// its bins of every chunk in order. The counters of the tiles it ran.
 fn raster_tiles<FS: FragmentShader, const M: u8>(
     fs: &FS,
     be: &BackEnd,
     chunks: &[Chunk<FS::Varyings>],
-    tiles: Vec<TileTargets>,
+    tiles: &TileQueue,
     portable: bool,
 ) -> RasterStats {
     let wide = !portable && wide_cpu();
-    tiles
-        .into_par_iter()
-        .enumerate()
-        .map(|(t, mut tile)| {
-            // The deferred clears first, while the tile's slices come into cache.
-            let clear = tile.clear;
-            clear.apply(&mut tile);
-            let mut st = RasterStats::default();
-            let job = TileJob {
-                fs,
-                be,
-                chunks,
-                t,
-                wide,
-            };
-            run_tile::<FS, M>(&job, &mut tile, &mut st);
-            st
-        })
-        .reduce(RasterStats::default, |mut a, b| {
-            a.add(&b);
-            a
-        })
+    let mut st = RasterStats::default();
+    while let Some((t, mut tile)) = tiles.take() {
+        // The deferred clears first, while the tile's slices come into cache.
+        let clear = tile.clear;
+        clear.apply(&mut tile);
+        let job = TileJob {
+            fs,
+            be,
+            chunks,
+            t,
+            wide,
+        };
+        run_tile::<FS, M>(&job, &mut tile, &mut st);
+    }
+    st
 }
 
 /// What one tile of a draw's back end reads: the program, the draw's state, the chunks, the
@@ -1404,6 +1459,28 @@ fn baseline<FS: FragmentShader, const M: u8>(
     tile_bins::<FS, M>(job, tile, st)
 }
 
+/// How many primitives ahead of the one being rasterized a tile asks for its record.
+const PREFETCH_AHEAD: usize = 4;
+
+/// Asks the cache for every line of `*v` (a hint: no effect on results).
+#[inline(always)]
+fn prefetch<T>(v: &T) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        let p = (v as *const T).cast::<i8>();
+        let mut off = 0;
+        while off < std::mem::size_of::<T>() {
+            // SAFETY: SSE (part of the x86-64 baseline) has the instruction; a prefetch
+            // never faults, and the address stays inside `*v`.
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(p.add(off)) };
+            off += 64;
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = v;
+}
+
 /// Rasterizes the tile's bins of every chunk, in submission order.
 #[inline(always)]
 fn tile_bins<FS: FragmentShader, const M: u8>(
@@ -1412,7 +1489,13 @@ fn tile_bins<FS: FragmentShader, const M: u8>(
     st: &mut RasterStats,
 ) {
     for c in job.chunks {
-        for &pi in c.bin(job.t) {
+        let bin = c.bin(job.t);
+        for (k, &pi) in bin.iter().enumerate() {
+            if let Some(&ahead) = bin.get(k + PREFETCH_AHEAD) {
+                if let Some(p) = c.prims.get(ahead as usize) {
+                    prefetch(p);
+                }
+            }
             rasterize::<FS, M>(job.fs, job.be, &c.prims[pi as usize], tile, st);
         }
     }

@@ -755,17 +755,10 @@ impl Device {
             capture,
         };
         let n = work.len();
-        let items: Vec<Mutex<Option<Work<S::Out>>>> =
-            work.into_iter().map(|w| Mutex::new(Some(w))).collect();
+        let items = Claims::new(work);
         let slots: Vec<OnceLock<FrontOut<S::Out>>> = (0..n).map(|_| OnceLock::new()).collect();
-        let next = AtomicUsize::new(0);
-        let take_chunks = || loop {
-            let i = next.fetch_add(1, Ordering::Relaxed);
-            if i >= n {
-                break;
-            }
-            let item = items[i].lock().unwrap_or_else(|e| e.into_inner()).take();
-            if let Some((range, prims)) = item {
+        let take_chunks = || {
+            while let Some((i, (range, prims))) = items.take() {
                 let out = front.chunk(range, prims);
                 if slots[i].set(out).is_err() {
                     unreachable!("each chunk index is claimed once");
@@ -777,7 +770,6 @@ impl Device {
         // end's tiles and the front end's chunks are independent, so every thread stays busy
         // until both are done. Without a back end, no more jobs than the chunks this thread
         // leaves.
-        let back = back.map(|(be, prev, tiles)| (be, prev, TileQueue::new(tiles)));
         let stats = Mutex::new(RasterStats::default());
         let tiles = || {
             if let Some((be, prev, queue)) = &back {
@@ -802,8 +794,7 @@ impl Device {
             take();
             tiles();
         });
-        let stats = stats.into_inner().unwrap_or_else(|e| e.into_inner());
-        run.stats.raster.add(&stats);
+        run.stats.raster.add(&into_inner(stats));
         if let Some(prev) = prev {
             recycle(&mut run.prim_pool, prev);
         }
@@ -861,7 +852,7 @@ impl Device {
         let Some((targets, grid, _, be)) = run.raster.as_mut() else {
             return;
         };
-        let queue = TileQueue::new(split_tiles(targets, grid));
+        let queue = split_tiles(targets, grid);
         let (fs, be, portable): (&FS, &BackEnd, bool) = (run.fs, be, self.portable);
         // The tiles are taken by one job per worker and, with overlap, by this thread too
         // (without, the stages run on the workers only).
@@ -879,9 +870,7 @@ impl Device {
                 work();
             }
         });
-        run.stats
-            .raster
-            .add(&stats.into_inner().unwrap_or_else(|e| e.into_inner()));
+        run.stats.raster.add(&into_inner(stats));
         recycle(&mut run.prim_pool, chunks);
     }
 }
@@ -1318,37 +1307,48 @@ impl<V: Varyings> FragmentShader for NoFragments<V> {
     }
 }
 
-/// A batch's tiles, each taken once by whichever thread asks next: the calling thread and
-/// the workers take them alike. Tiles are independent (each owns its slices of the
-/// targets), so who runs a tile does not change a bit.
-struct TileQueue<'a> {
-    tiles: Vec<Mutex<Option<TileTargets<'a>>>>,
+/// Items each taken once, by whichever thread asks next (the calling thread and the
+/// workers alike), with their index: front-end chunks and back-end tiles.
+struct Claims<T> {
+    items: Vec<Mutex<Option<T>>>,
     next: AtomicUsize,
 }
 
-impl<'a> TileQueue<'a> {
-    fn new(tiles: Vec<TileTargets<'a>>) -> Self {
-        TileQueue {
-            tiles: tiles.into_iter().map(|t| Mutex::new(Some(t))).collect(),
+impl<T> Claims<T> {
+    fn new(items: impl IntoIterator<Item = T>) -> Self {
+        Claims {
+            items: items.into_iter().map(|t| Mutex::new(Some(t))).collect(),
             next: AtomicUsize::new(0),
         }
     }
 
-    /// The next tile not yet taken, with its index.
-    fn take(&self) -> Option<(usize, TileTargets<'a>)> {
+    /// The next item not yet taken, with its index.
+    fn take(&self) -> Option<(usize, T)> {
         loop {
-            let t = self.next.fetch_add(1, Ordering::Relaxed);
-            let slot = self.tiles.get(t)?;
-            if let Some(tile) = lock(slot).take() {
-                return Some((t, tile));
+            let i = self.next.fetch_add(1, Ordering::Relaxed);
+            if let Some(item) = lock(self.items.get(i)?).take() {
+                return Some((i, item));
             }
         }
     }
 }
 
+/// A batch's tiles, taken by whichever thread is free, and the deferred clears each tile
+/// writes first. Tiles are independent (each owns its slices of the targets), so who runs
+/// a tile does not change a bit.
+struct TileQueue<'a> {
+    tiles: Claims<TileTargets<'a>>,
+    clear: TileClear,
+}
+
 /// A mutex's value; a panic elsewhere while it was held leaves it usable.
 fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
     m.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// [`lock`]'s rule for a mutex given up.
+fn into_inner<T>(m: Mutex<T>) -> T {
+    m.into_inner().unwrap_or_else(|e| e.into_inner())
 }
 
 /// The back end on this thread: tiles taken from `tiles` until none is left, each running
@@ -1362,10 +1362,9 @@ fn raster_tiles<FS: FragmentShader, const M: u8>(
 ) -> RasterStats {
     let wide = !portable && wide_cpu();
     let mut st = RasterStats::default();
-    while let Some((t, mut tile)) = tiles.take() {
+    while let Some((t, mut tile)) = tiles.tiles.take() {
         // The deferred clears first, while the tile's slices come into cache.
-        let clear = tile.clear;
-        clear.apply(&mut tile);
+        tiles.clear.apply(&mut tile);
         let job = TileJob {
             fs,
             be,
@@ -1635,9 +1634,9 @@ fn back_end<FS: FragmentShader>(targets: &RenderTargets, p: &Pipeline, vp: &View
     }
 }
 
-/// Splits every bound target into per-tile slices, each with the targets' pending clears
-/// (which the draw takes over: its tiles write them before their primitives).
-fn split_tiles<'a>(targets: &'a mut RenderTargets, grid: &TileGrid) -> Vec<TileTargets<'a>> {
+/// Splits every bound target into per-tile slices, with the targets' pending clears (which
+/// the draw takes over: its tiles write them before their primitives).
+fn split_tiles<'a>(targets: &'a mut RenderTargets, grid: &TileGrid) -> TileQueue<'a> {
     let n = grid.tile_count();
     let mut clear = TileClear::default();
     let mut color_iters: Vec<_> = targets
@@ -1666,17 +1665,18 @@ fn split_tiles<'a>(targets: &'a mut RenderTargets, grid: &TileGrid) -> Vec<TileT
         }
         None => (None, None),
     };
-    (0..n)
-        .map(|t| {
-            let (x0, y0) = tile_origin(t, grid.tiles_x);
-            TileTargets {
-                x0,
-                y0,
-                colors: color_iters.iter_mut().filter_map(|it| it.next()).collect(),
-                depth: depth_iter.as_mut().and_then(|it| it.next()),
-                stencil: stencil_iter.as_mut().and_then(|it| it.next()),
-                clear,
-            }
-        })
-        .collect()
+    let tiles = (0..n).map(|t| {
+        let (x0, y0) = tile_origin(t, grid.tiles_x);
+        TileTargets {
+            x0,
+            y0,
+            colors: color_iters.iter_mut().filter_map(|it| it.next()).collect(),
+            depth: depth_iter.as_mut().and_then(|it| it.next()),
+            stencil: stencil_iter.as_mut().and_then(|it| it.next()),
+        }
+    });
+    TileQueue {
+        tiles: Claims::new(tiles),
+        clear,
+    }
 }

@@ -76,12 +76,11 @@ pub(crate) struct TileTargets<'a> {
     pub colors: Vec<&'a mut [u8]>,
     pub depth: Option<&'a mut [u32]>,
     pub stencil: Option<&'a mut [u8]>,
-    /// Deferred clears the tile receives before its first primitive.
-    pub clear: TileClear,
 }
 
-/// The deferred clears of a draw's targets (the same for every tile): per colour target
-/// (in binding order) its clear pixel, and the depth key and stencil value.
+/// The deferred clears of a draw's targets, which every tile writes before its first
+/// primitive: per colour target (in binding order) its clear pixel, and the depth key and
+/// stencil value.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct TileClear {
     pub colors: [Option<ClearPixel>; MAX_COLOR_TARGETS],

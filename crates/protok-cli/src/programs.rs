@@ -331,6 +331,39 @@ impl<S: TexelSource, V: PhongInput> PhongFs<'_, S, V> {
             _ => 1.0,
         }
     }
+
+    /// [`Self::lit`] of the live lanes of a quad (1 for the others): one
+    /// [`Sampler::sample_compare_quad`] where every lane has its light-space position.
+    #[inline(always)]
+    fn lit_quad(&self, quad: &Quad<V>, live: u8) -> [f32; 4] {
+        let mut lit = [1.0; 4];
+        let Some((map, s, bias)) = &self.shadow else {
+            return lit;
+        };
+        let lane = |k: usize| quad.varyings[k].light_pos();
+        if let [Some(p0), Some(p1), Some(p2), Some(p3)] = [lane(0), lane(1), lane(2), lane(3)] {
+            // Written out rather than `array::map` (see `shade_quad`).
+            let uv = |p: Vec3| Vec2::new(p.x, p.y);
+            let z = |p: Vec3| p.z - bias;
+            let quad_lit = s.sample_compare_quad(
+                *map,
+                [uv(p0), uv(p1), uv(p2), uv(p3)],
+                [z(p0), z(p1), z(p2), z(p3)],
+            );
+            for (k, l) in lit.iter_mut().enumerate() {
+                if live & (1 << k) != 0 {
+                    *l = quad_lit[k];
+                }
+            }
+            return lit;
+        }
+        for (k, v) in quad.varyings.iter().enumerate() {
+            if live & (1 << k) != 0 {
+                lit[k] = self.lit(v.light_pos());
+            }
+        }
+        lit
+    }
 }
 
 impl<S: TexelSource, V: PhongInput> FragmentShader for PhongFs<'_, S, V> {
@@ -390,15 +423,7 @@ impl<S: TexelSource, V: PhongInput> FragmentShader for PhongFs<'_, S, V> {
             spec = spec * spec;
         }
         let spec = ndl.simd_gt(zero).select(spec, zero);
-        let mut lit = [1.0; 4];
-        if self.shadow.is_some() {
-            for (k, v) in quad.varyings.iter().enumerate() {
-                if live & (1 << k) != 0 {
-                    lit[k] = self.lit(v.light_pos());
-                }
-            }
-        }
-        let lit = f32x4::new(lit);
+        let lit = f32x4::new(self.lit_quad(quad, live));
         // albedo * (ambient + lit * ndl * 1) + lit * spec * 0.5, per channel.
         let diffuse = f32x4::splat(0.1) + lit * ndl * f32x4::ONE;
         let specular = lit * spec * f32x4::HALF;

@@ -210,38 +210,39 @@ fn quads<FS: FragmentShader, const M: u8>(
     let [x0, y0, x1, y1] = rect;
     let step_x: [i64; 3] = std::array::from_fn(|i| e[i].a * SUBPIXEL);
     let step_y: [i64; 3] = std::array::from_fn(|i| e[i].b * SUBPIXEL);
+    // What each lane adds to the quad's edge value, less the edge's smallest inside value:
+    // lane l is inside edge i where `ev[i] + off[l][i] >= 0` (`min` is 0 or 1 and edge values
+    // stay far inside i64, so nothing overflows). The sign bits of the three sums, or-ed,
+    // test all three edges at once, without a branch (4-lane adds, ors and one sign-bit
+    // mask under AVX2).
+    let off: [[i64; 3]; 4] = std::array::from_fn(|l| {
+        std::array::from_fn(|i| {
+            let (sx, sy) = (step_x[i], step_y[i]);
+            [0, sx, sy, sx + sy][l] - e[i].min
+        })
+    });
     let qx_start = area[0] & !1;
     let mut qy = area[1] & !1;
     while qy < area[3] {
         let mut ev: [i64; 3] = std::array::from_fn(|i| e[i].at_pixel(qx_start, qy));
+        // The lanes inside `rect` by row: bit 0 for row qy, bit 1 for qy + 1.
+        let rows = ((qy >= y0) & (qy < y1)) as u8 | (((qy + 1 >= y0) & (qy + 1 < y1)) as u8) << 1;
         let mut qx = qx_start;
         while qx < area[2] {
-            // Edge values at the four lanes.
-            let lane_e = |i: usize| -> [i64; 4] {
-                [
-                    ev[i],
-                    ev[i] + step_x[i],
-                    ev[i] + step_y[i],
-                    ev[i] + step_x[i] + step_y[i],
-                ]
-            };
-            let inner = qx >= x0 && qx + 1 < x1 && qy >= y0 && qy + 1 < y1;
+            let inner = rows == 3 && qx >= x0 && qx + 1 < x1;
             let mask = if full && inner {
                 0xF
             } else {
-                let (e0, e1, e2) = (lane_e(0), lane_e(1), lane_e(2));
-                let mut mask = 0u8;
-                for l in 0..4 {
-                    let px = qx + (l as i32 & 1);
-                    let py = qy + (l as i32 >> 1);
-                    let in_rect = px >= x0 && px < x1 && py >= y0 && py < y1;
-                    let covered =
-                        full || (e0[l] >= e[0].min && e1[l] >= e[1].min && e2[l] >= e[2].min);
-                    if in_rect && covered {
-                        mask |= 1 << l;
-                    }
+                let mut outside = 0u8;
+                for (l, o) in off.iter().enumerate() {
+                    let v = (ev[0] + o[0]) | (ev[1] + o[1]) | (ev[2] + o[2]);
+                    outside |= ((v < 0) as u8) << l;
                 }
-                mask
+                let covered = if full { 0xF } else { !outside & 0xF };
+                let cols =
+                    ((qx >= x0) & (qx < x1)) as u8 | (((qx + 1 >= x0) & (qx + 1 < x1)) as u8) << 1;
+                let in_rect = (cols * (rows & 1)) | ((cols * (rows >> 1)) << 2);
+                covered & in_rect
             };
             if mask != 0 {
                 shade_quad::<FS, M>(fs, be, prim, tile, qx, qy, mask, ev[0], ev[2], stats);

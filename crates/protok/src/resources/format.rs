@@ -226,14 +226,22 @@ impl DepthFormat {
         }
     }
 
-    /// [`quantize`](Self::quantize) of `N` depths, the format matched once outside the loop
-    /// so that the lanes convert together (four doubles per instruction with AVX2): the
-    /// same keys.
+    /// [`quantize`](Self::quantize) of `N` depths, the format matched once outside the loop:
+    /// the same keys. D24 keys are converted four at a time (SSE2) where `N` allows; left to
+    /// the compiler, the clamp of each lane became two branches and the conversion stayed
+    /// scalar (the fill profile: `quantize` at 7% of the tile work).
     #[inline(always)]
     pub fn quantize_many<const N: usize>(self, z: &[f32; N]) -> [u32; N] {
         let mut keys = [0u32; N];
         match self {
             DepthFormat::D24UnormS8Uint => {
+                #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+                if N.is_multiple_of(4) {
+                    for (k, z) in keys.chunks_exact_mut(4).zip(z.chunks_exact(4)) {
+                        k.copy_from_slice(&d24_keys4([z[0], z[1], z[2], z[3]]));
+                    }
+                    return keys;
+                }
                 for (k, &z) in keys.iter_mut().zip(z) {
                     *k = DepthFormat::D24UnormS8Uint.quantize(z);
                 }
@@ -259,6 +267,31 @@ impl DepthFormat {
             DepthFormat::D24UnormS8Uint => (key as f64 * (1.0 / 16_777_215.0)) as f32,
             _ => f32::from_bits(key),
         }
+    }
+}
+
+/// [`DepthFormat::quantize`] of four depths to D24 keys with SSE2, lane by lane the same
+/// operations: the clamp (NaN and non-positive to 0, at most 1), then `z * (2^24 - 1) + 2^52`
+/// in double precision, whose low 24 bits are the key rounded to nearest even.
+#[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+#[inline(always)]
+fn d24_keys4(z: [f32; 4]) -> [u32; 4] {
+    // SAFETY: SSE2 is enabled (the cfg above); `__m128i` and `[u32; 4]` have the same size,
+    // and every bit pattern is valid for each.
+    unsafe {
+        use std::arch::x86_64::*;
+        let v = _mm_setr_ps(z[0], z[1], z[2], z[3]);
+        // `z > 0` is false for NaN, so NaN clamps to 0 as in `quantize`.
+        let positive = _mm_cmpgt_ps(v, _mm_setzero_ps());
+        let c = _mm_and_ps(positive, _mm_min_ps(v, _mm_set1_ps(1.0)));
+        let scale = _mm_set1_pd(16_777_215.0);
+        let magic = _mm_set1_pd(4_503_599_627_370_496.0);
+        let lo = _mm_add_pd(_mm_mul_pd(_mm_cvtps_pd(c), scale), magic);
+        let hi = _mm_add_pd(_mm_mul_pd(_mm_cvtps_pd(_mm_movehl_ps(c, c)), scale), magic);
+        // The low halves of the four doubles.
+        let low = _mm_shuffle_ps::<0b10_00_10_00>(_mm_castpd_ps(lo), _mm_castpd_ps(hi));
+        let keys = _mm_and_si128(_mm_castps_si128(low), _mm_set1_epi32(0xFF_FFFF));
+        std::mem::transmute::<__m128i, [u32; 4]>(keys)
     }
 }
 

@@ -75,6 +75,37 @@ impl Wrap {
             }
         }
     }
+
+    /// The tap columns (or rows) `i0` and `i0 + 1` of four bilinear footprints through
+    /// [`texel`](Self::texel), lane by lane: `None` when a tap of some lane reads the border.
+    /// The common cases (every tap inside, power-of-two repeat, clamp to edge) run without a
+    /// branch per lane.
+    #[inline(always)]
+    fn taps4(self, i0: [i32; 4], size: u32) -> Option<[[u32; 4]; 2]> {
+        let i1 = i0.map(|i| i.wrapping_add(1));
+        let inside = i0
+            .iter()
+            .fold(true, |all, &i| all & ((i as u32) < size - 1));
+        if inside {
+            return Some([i0.map(|i| i as u32), i1.map(|i| i as u32)]);
+        }
+        let n = size as i32;
+        match self {
+            Wrap::Repeat if size.is_power_of_two() => {
+                Some([i0, i1].map(|c| c.map(|i| (i & (n - 1)) as u32)))
+            }
+            Wrap::ClampToEdge => Some([i0, i1].map(|c| c.map(|i| i.clamp(0, n - 1) as u32))),
+            _ => {
+                let mut taps = [[0u32; 4]; 2];
+                for (c, col) in [i0, i1].iter().zip(&mut taps) {
+                    for (&i, t) in c.iter().zip(col.iter_mut()) {
+                        *t = self.texel(i, size)?;
+                    }
+                }
+                Some(taps)
+            }
+        }
+    }
 }
 
 /// How λ's log2 is evaluated.
@@ -499,11 +530,13 @@ impl Sampler {
         layer: u32,
     ) -> [Vec4; 4] {
         let (w, h) = tex.level_size(level);
+        // Wrapping: i32::MAX (a huge coordinate) steps to i32::MIN, outside as it should be.
+        let (i1, j1) = (i0.wrapping_add(1), j0.wrapping_add(1));
         match (
             self.wrap_u.texel(i0, w),
-            self.wrap_u.texel(i0 + 1, w),
+            self.wrap_u.texel(i1, w),
             self.wrap_v.texel(j0, h),
-            self.wrap_v.texel(j0 + 1, h),
+            self.wrap_v.texel(j1, h),
         ) {
             (Some(x0), Some(x1), Some(y0), Some(y1)) => {
                 tex.fetch_footprint(level, [x0, x1], [y0, y1], layer)
@@ -511,9 +544,9 @@ impl Sampler {
             // Some tap reads the border.
             _ => [
                 self.texel(tex, level, i0, j0, layer, (w, h)),
-                self.texel(tex, level, i0 + 1, j0, layer, (w, h)),
-                self.texel(tex, level, i0, j0 + 1, layer, (w, h)),
-                self.texel(tex, level, i0 + 1, j0 + 1, layer, (w, h)),
+                self.texel(tex, level, i1, j0, layer, (w, h)),
+                self.texel(tex, level, i0, j1, layer, (w, h)),
+                self.texel(tex, level, i1, j1, layer, (w, h)),
             ],
         }
     }
@@ -539,18 +572,21 @@ impl Sampler {
         }
         let (w, h) = tex.level_size(level);
         let (wf, hf) = (w as f32, h as f32);
-        let (mut i0, mut j0) = ([0i32; 4], [0i32; 4]);
-        let (mut a, mut b) = ([0.0f32; 4], [0.0f32; 4]);
-        for l in 0..4 {
-            let u = at[l].x * wf - 0.5;
-            let v = at[l].y * hf - 0.5;
-            i0[l] = floor_i32(u);
-            j0[l] = floor_i32(v);
-            a[l] = u - i0[l] as f32;
-            b[l] = v - j0[l] as f32;
-        }
-        for (l, o) in out.iter_mut().enumerate() {
-            *o = bilinear_mix(self.bilinear_taps(tex, level, i0[l], j0[l], 0), a[l], b[l]);
+        let (i0, a) = floor_fract4([0, 1, 2, 3].map(|l| at[l].x * wf - 0.5));
+        let (j0, b) = floor_fract4([0, 1, 2, 3].map(|l| at[l].y * hf - 0.5));
+        match (self.wrap_u.taps4(i0, w), self.wrap_v.taps4(j0, h)) {
+            (Some(xs), Some(ys)) => {
+                let taps = tex.fetch_footprints(level, xs, ys);
+                for (l, o) in out.iter_mut().enumerate() {
+                    *o = bilinear_mix(taps[l], a[l], b[l]);
+                }
+            }
+            // Some tap reads the border.
+            _ => {
+                for (l, o) in out.iter_mut().enumerate() {
+                    *o = bilinear_mix(self.bilinear_taps(tex, level, i0[l], j0[l], 0), a[l], b[l]);
+                }
+            }
         }
         out
     }
@@ -664,6 +700,57 @@ impl Sampler {
             }
         }
     }
+
+    /// [`sample_compare`](Self::sample_compare) at four points (a quad's lanes), each
+    /// compared with its own reference: the coordinate arithmetic and the wrap of the
+    /// footprints run lane-wise, then each lane weighs its four compare results as
+    /// `sample_compare` does, so the results are the same bit for bit.
+    ///
+    /// ```
+    /// # use protok::*; use protok::glam::Vec2;
+    /// let mut map = DepthStencilTarget::new(16, 16, DepthFormat::D32Float).unwrap();
+    /// map.clear_depth(0.5);
+    /// let s = Sampler { compare: Some(CompareFunction::LessEqual), ..Sampler::default() };
+    /// let at = [0.1, 0.5, 0.93, 1.2].map(|u| Vec2::new(u, 0.4));
+    /// let z = [0.2, 0.5, 0.7, 0.4];
+    /// let quad = s.sample_compare_quad(&map, at, z);
+    /// assert_eq!(quad, [1.0, 1.0, 0.0, 1.0]);
+    /// for l in 0..4 {
+    ///     assert_eq!(quad[l], s.sample_compare(&map, at[l], z[l]));
+    /// }
+    /// ```
+    #[inline(always)]
+    pub fn sample_compare_quad(
+        &self,
+        tex: &impl TexelSource,
+        uv: [Vec2; 4],
+        z_ref: [f32; 4],
+    ) -> [f32; 4] {
+        if self.mag_filter != Filter::Linear {
+            return [0, 1, 2, 3].map(|l| self.sample_compare(tex, uv[l], z_ref[l]));
+        }
+        let op = self.compare.unwrap_or(CompareFunction::LessEqual);
+        let (w, h) = tex.level_size(0);
+        let (wf, hf) = (w as f32, h as f32);
+        let (i0, a) = floor_fract4([0, 1, 2, 3].map(|l| uv[l].x * wf - 0.5));
+        let (j0, b) = floor_fract4([0, 1, 2, 3].map(|l| uv[l].y * hf - 0.5));
+        let taps = match (self.wrap_u.taps4(i0, w), self.wrap_v.taps4(j0, h)) {
+            (Some(xs), Some(ys)) => tex.fetch_footprints(0, xs, ys),
+            // Some tap reads the border.
+            _ => [0, 1, 2, 3].map(|l| self.bilinear_taps(tex, 0, i0[l], j0[l], 0)),
+        };
+        let mut out = [0.0; 4];
+        for (l, o) in out.iter_mut().enumerate() {
+            let z = z_ref[l].clamp(0.0, 1.0);
+            let pass = |t: Vec4| if op.test(z, t.x) { 1.0 } else { 0.0 };
+            let [d00, d10, d01, d11] = taps[l].map(pass);
+            let (a, b) = (a[l], b[l]);
+            let top = d00 * (1.0 - a) + d10 * a;
+            let bottom = d01 * (1.0 - a) + d11 * a;
+            *o = top * (1.0 - b) + bottom * b;
+        }
+        out
+    }
 }
 
 /// The cube face and its (u, v) in [0, 1] for a direction, by the seed's rule: the
@@ -745,15 +832,49 @@ fn bilinear_mix([t00, t10, t01, t11]: [Vec4; 4], a: f32, b: f32) -> Vec4 {
     top + (bottom - top) * b
 }
 
-/// `floor` to i32, saturating (NaN maps to 0). Written out because `f32::floor` is a libm
-/// call on baseline x86-64.
+/// `floor` to i32: the conversion saturates (NaN maps to 0), and the step down below
+/// `i32::MIN` wraps, so no input panics. Written out because `f32::floor` is a libm call on
+/// baseline x86-64.
 #[inline(always)]
 fn floor_i32(x: f32) -> i32 {
     let i = x as i32;
     if (i as f32) > x {
-        i - 1
+        i.wrapping_sub(1)
     } else {
         i
+    }
+}
+
+/// [`floor_i32`] and [`fract`] of four values, lane by lane, bit for bit: SSE2 (part of
+/// x86-64's baseline) where it is available, where the scalar conversion's saturation costs
+/// two compares and two moves a lane.
+#[inline(always)]
+fn floor_fract4(x: [f32; 4]) -> ([i32; 4], [f32; 4]) {
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+    // SAFETY: SSE2 is enabled (the cfg above); `__m128i` and `[i32; 4]`, and `__m128` and
+    // `[f32; 4]`, have the same size, and every bit pattern is valid for each.
+    unsafe {
+        use std::arch::x86_64::*;
+        let v = _mm_setr_ps(x[0], x[1], x[2], x[3]);
+        // The truncation gives 0x8000_0000 for NaN and outside i32's range; `as i32` gives
+        // 0 for NaN and i32::MAX from 2^31 up (0x8000_0000 ^ !0), as here.
+        let t = _mm_cvttps_epi32(v);
+        let big = _mm_castps_si128(_mm_cmpge_ps(v, _mm_set1_ps(2_147_483_648.0)));
+        let nan = _mm_castps_si128(_mm_cmpunord_ps(v, v));
+        let t = _mm_andnot_si128(nan, _mm_xor_si128(t, big));
+        // One down (wrapping) where the truncation lies above x.
+        let above = _mm_castps_si128(_mm_cmpgt_ps(_mm_cvtepi32_ps(t), v));
+        let i = _mm_add_epi32(t, above);
+        let f = _mm_sub_ps(v, _mm_cvtepi32_ps(i));
+        (
+            std::mem::transmute::<__m128i, [i32; 4]>(i),
+            std::mem::transmute::<__m128, [f32; 4]>(f),
+        )
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "sse2")))]
+    {
+        let i = x.map(floor_i32);
+        (i, [0, 1, 2, 3].map(|l| x[l] - i[l] as f32))
     }
 }
 
@@ -800,6 +921,125 @@ mod tests {
         assert_eq!(Wrap::ClampToBorder.texel(4, size), None);
         assert_eq!(Wrap::MirrorClampToEdge.texel(-2, size), Some(1));
         assert_eq!(Wrap::MirrorClampToEdge.texel(-9, size), Some(3));
+    }
+
+    /// Values where the floor's saturation, NaN rule and step below zero matter.
+    const AWKWARD: [f32; 16] = [
+        0.0,
+        -0.0,
+        0.5,
+        -0.5,
+        -1.0,
+        3.999_999_8,
+        -7.25,
+        1e9,
+        -1e9,
+        2_147_483_648.0,
+        -2_147_483_648.0,
+        3e9,
+        -3e9,
+        f32::INFINITY,
+        f32::NEG_INFINITY,
+        f32::NAN,
+    ];
+
+    #[test]
+    fn lane_wise_floor_is_the_scalar_floor() {
+        for x in AWKWARD.chunks_exact(4) {
+            let x: [f32; 4] = x.try_into().unwrap();
+            let (i, f) = floor_fract4(x);
+            for l in 0..4 {
+                assert_eq!(i[l], floor_i32(x[l]), "floor of {}", x[l]);
+                assert_eq!(f[l].to_bits(), fract(x[l]).to_bits(), "fract of {}", x[l]);
+            }
+        }
+        assert_eq!(floor_i32(-0.5), -1);
+        assert_eq!(floor_i32(f32::NAN), 0);
+        assert_eq!(floor_i32(3e9), i32::MAX);
+    }
+
+    #[test]
+    fn lane_wise_taps_are_the_wrapped_texels() {
+        let modes = [
+            Wrap::Repeat,
+            Wrap::MirroredRepeat,
+            Wrap::ClampToEdge,
+            Wrap::ClampToBorder,
+            Wrap::MirrorClampToEdge,
+        ];
+        let i0s = [
+            [0, 1, 2, 3],
+            [0, 2, 4, 6],
+            [-1, 0, 3, 6],
+            [-9, 13, 7, 8],
+            [i32::MAX, i32::MIN, -1, 5],
+        ];
+        for mode in modes {
+            for size in [1, 2, 5, 8] {
+                for i0 in i0s {
+                    let expect: Option<Vec<_>> = [0, 1]
+                        .iter()
+                        .flat_map(|&k| i0.map(|i| mode.texel(i.wrapping_add(k), size)))
+                        .collect();
+                    let got = mode.taps4(i0, size).map(|t| t.concat());
+                    assert_eq!(got, expect, "{mode:?} size {size} at {i0:?}");
+                }
+            }
+        }
+    }
+
+    /// The quad paths (lane-wise coordinates and wraps) give what the one-point paths give,
+    /// bit for bit, for every wrap mode, a non-power-of-two texture and points inside,
+    /// across the edges, far outside and NaN.
+    #[test]
+    fn quad_sampling_is_point_sampling_for_every_wrap() {
+        let texels = (0..6 * 5 * 4).map(|i| (i * 41 % 253) as u8).collect();
+        let tex = Texture::new(6, 5, ColorFormat::Rgba8Unorm, texels).unwrap();
+        let depths = (0..6 * 5).map(|i| (i * 7 % 11) as f32 / 10.0);
+        let bytes = depths.flat_map(|d: f32| d.to_le_bytes()).collect();
+        let depth_tex = Texture::new(6, 5, ColorFormat::R32Float, bytes).unwrap();
+        let quads = [
+            [(0.1, 0.2), (0.3, 0.25), (0.5, 0.6), (0.7, 0.8)],
+            [(-0.05, 0.02), (0.97, 0.99), (1.01, -0.01), (0.5, 1.0)],
+            [(-3.3, 7.1), (12.6, -0.4), (2.5, 2.5), (-1e10, 1e10)],
+            [(f32::NAN, 0.5), (0.5, f32::NAN), (0.4, 0.4), (0.6, 0.6)],
+        ];
+        let modes = [
+            Wrap::Repeat,
+            Wrap::MirroredRepeat,
+            Wrap::ClampToEdge,
+            Wrap::ClampToBorder,
+            Wrap::MirrorClampToEdge,
+        ];
+        for (wrap_u, wrap_v) in modes.iter().flat_map(|&u| modes.map(|v| (u, v))) {
+            for filter in [Filter::Nearest, Filter::Linear] {
+                let s = Sampler {
+                    wrap_u,
+                    wrap_v,
+                    mag_filter: filter,
+                    min_filter: filter,
+                    border: Vec4::new(0.25, 0.5, 0.75, 1.0),
+                    ..Sampler::default()
+                };
+                for q in quads {
+                    let at = q.map(|(u, v)| Vec2::new(u, v));
+                    let quad = s.sample_level_quad(&tex, at, 0.0);
+                    let z = [0.05, 0.35, 0.6, 0.95];
+                    let cmp = s.sample_compare_quad(&depth_tex, at, z);
+                    for l in 0..4 {
+                        let one = s.sample_level(&tex, at[l], 0.0);
+                        let why = format!("{wrap_u:?}/{wrap_v:?} {filter:?} at {:?}", at[l]);
+                        assert_eq!(
+                            quad[l].to_array().map(f32::to_bits),
+                            one.to_array().map(f32::to_bits),
+                            "{why}"
+                        );
+                        let one = s.sample_compare(&depth_tex, at[l], z[l]);
+                        assert_eq!(cmp[l].to_bits(), one.to_bits(), "compare {why}");
+                    }
+                }
+            }
+        }
     }
 
     #[test]

@@ -59,6 +59,17 @@ pub trait TexelSource: Sync {
             self.fetch_layer(level, xs[1], ys[1], layer),
         ]
     }
+    /// Four footprints of layer 0, as [`fetch_footprint`](Self::fetch_footprint) fetches
+    /// each: footprint `l` has columns `xs[0][l]`, `xs[1][l]` and rows `ys[0][l]`, `ys[1][l]`
+    /// (one level and format lookup for all sixteen texels where it pays).
+    #[inline(always)]
+    fn fetch_footprints(&self, level: u32, xs: [[u32; 4]; 2], ys: [[u32; 4]; 2]) -> [[Vec4; 4]; 4] {
+        // Written out: `array::from_fn` here stayed an out-of-line closure call per
+        // footprint (callgrind: 15% of phong_tex's instructions).
+        let at =
+            |l: usize| self.fetch_footprint(level, [xs[0][l], xs[1][l]], [ys[0][l], ys[1][l]], 0);
+        [at(0), at(1), at(2), at(3)]
+    }
 }
 
 /// One mip level.

@@ -923,6 +923,14 @@ mod tests {
         assert_eq!(Wrap::MirrorClampToEdge.texel(-9, size), Some(3));
     }
 
+    const ALL_WRAPS: [Wrap; 5] = [
+        Wrap::Repeat,
+        Wrap::MirroredRepeat,
+        Wrap::ClampToEdge,
+        Wrap::ClampToBorder,
+        Wrap::MirrorClampToEdge,
+    ];
+
     /// Values where the floor's saturation, NaN rule and step below zero matter.
     const AWKWARD: [f32; 16] = [
         0.0,
@@ -960,13 +968,6 @@ mod tests {
 
     #[test]
     fn lane_wise_taps_are_the_wrapped_texels() {
-        let modes = [
-            Wrap::Repeat,
-            Wrap::MirroredRepeat,
-            Wrap::ClampToEdge,
-            Wrap::ClampToBorder,
-            Wrap::MirrorClampToEdge,
-        ];
         let i0s = [
             [0, 1, 2, 3],
             [0, 2, 4, 6],
@@ -974,7 +975,7 @@ mod tests {
             [-9, 13, 7, 8],
             [i32::MAX, i32::MIN, -1, 5],
         ];
-        for mode in modes {
+        for mode in ALL_WRAPS {
             for size in [1, 2, 5, 8] {
                 for i0 in i0s {
                     let expect: Option<Vec<_>> = [0, 1]
@@ -1004,14 +1005,7 @@ mod tests {
             [(-3.3, 7.1), (12.6, -0.4), (2.5, 2.5), (-1e10, 1e10)],
             [(f32::NAN, 0.5), (0.5, f32::NAN), (0.4, 0.4), (0.6, 0.6)],
         ];
-        let modes = [
-            Wrap::Repeat,
-            Wrap::MirroredRepeat,
-            Wrap::ClampToEdge,
-            Wrap::ClampToBorder,
-            Wrap::MirrorClampToEdge,
-        ];
-        for (wrap_u, wrap_v) in modes.iter().flat_map(|&u| modes.map(|v| (u, v))) {
+        for (wrap_u, wrap_v) in ALL_WRAPS.iter().flat_map(|&u| ALL_WRAPS.map(|v| (u, v))) {
             for filter in [Filter::Nearest, Filter::Linear] {
                 let s = Sampler {
                     wrap_u,

@@ -15,13 +15,7 @@ use protok::glam::{Mat4, Vec2, Vec3, Vec4};
 use protok::*;
 use std::path::{Path, PathBuf};
 
-const ALL_WRAPS: [Wrap; 5] = [
-    Wrap::Repeat,
-    Wrap::MirroredRepeat,
-    Wrap::ClampToEdge,
-    Wrap::ClampToBorder,
-    Wrap::MirrorClampToEdge,
-];
+const ALL_WRAPS: [Wrap; 5] = Wrap::ALL;
 
 // ---------------------------------------------------------------------------------------
 // Reference model (f64), written from the OpenGL 4.5 / Vulkan definitions.

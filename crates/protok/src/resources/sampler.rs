@@ -48,6 +48,19 @@ pub enum Wrap {
 }
 
 impl Wrap {
+    /// Every wrap mode, in declaration order.
+    ///
+    /// ```
+    /// assert_eq!(protok::Wrap::ALL.len(), 5);
+    /// ```
+    pub const ALL: [Wrap; 5] = [
+        Wrap::Repeat,
+        Wrap::MirroredRepeat,
+        Wrap::ClampToEdge,
+        Wrap::ClampToBorder,
+        Wrap::MirrorClampToEdge,
+    ];
+
     /// Maps integer texel coordinate `i` of a level of `size` texels; `None` = border.
     #[inline(always)]
     pub fn texel(self, i: i32, size: u32) -> Option<u32> {
@@ -923,14 +936,6 @@ mod tests {
         assert_eq!(Wrap::MirrorClampToEdge.texel(-9, size), Some(3));
     }
 
-    const ALL_WRAPS: [Wrap; 5] = [
-        Wrap::Repeat,
-        Wrap::MirroredRepeat,
-        Wrap::ClampToEdge,
-        Wrap::ClampToBorder,
-        Wrap::MirrorClampToEdge,
-    ];
-
     /// Values where the floor's saturation, NaN rule and step below zero matter.
     const AWKWARD: [f32; 16] = [
         0.0,
@@ -975,7 +980,7 @@ mod tests {
             [-9, 13, 7, 8],
             [i32::MAX, i32::MIN, -1, 5],
         ];
-        for mode in ALL_WRAPS {
+        for mode in Wrap::ALL {
             for size in [1, 2, 5, 8] {
                 for i0 in i0s {
                     let expect: Option<Vec<_>> = [0, 1]
@@ -1005,7 +1010,7 @@ mod tests {
             [(-3.3, 7.1), (12.6, -0.4), (2.5, 2.5), (-1e10, 1e10)],
             [(f32::NAN, 0.5), (0.5, f32::NAN), (0.4, 0.4), (0.6, 0.6)],
         ];
-        for (wrap_u, wrap_v) in ALL_WRAPS.iter().flat_map(|&u| ALL_WRAPS.map(|v| (u, v))) {
+        for (wrap_u, wrap_v) in Wrap::ALL.iter().flat_map(|&u| Wrap::ALL.map(|v| (u, v))) {
             for filter in [Filter::Nearest, Filter::Linear] {
                 let s = Sampler {
                     wrap_u,

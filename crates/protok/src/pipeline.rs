@@ -206,6 +206,24 @@ pub enum CompareFunction {
 }
 
 impl CompareFunction {
+    /// Every comparison function, in declaration order.
+    ///
+    /// ```
+    /// use protok::CompareFunction;
+    /// let passing = CompareFunction::ALL.iter().filter(|f| f.test(1.0, 2.0)).count();
+    /// assert_eq!(passing, 4); // Less, LessEqual, NotEqual, Always
+    /// ```
+    pub const ALL: [CompareFunction; 8] = [
+        CompareFunction::Never,
+        CompareFunction::Less,
+        CompareFunction::Equal,
+        CompareFunction::LessEqual,
+        CompareFunction::Greater,
+        CompareFunction::NotEqual,
+        CompareFunction::GreaterEqual,
+        CompareFunction::Always,
+    ];
+
     /// Evaluates `new OP stored`.
     #[inline(always)]
     pub fn test<T: PartialOrd>(self, new: T, stored: T) -> bool {

@@ -268,6 +268,50 @@ impl DepthFormat {
             _ => f32::from_bits(key),
         }
     }
+
+    /// [`dequantize`](Self::dequantize) of four keys: the same values. D24 keys are converted
+    /// together (SSE2: two doubles per operation) where every key is below 2^31, as every key
+    /// the pipeline stores is; shadow lookups convert sixteen keys per quad.
+    #[inline(always)]
+    pub fn dequantize4(self, keys: [u32; 4]) -> [f32; 4] {
+        #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+        if self == DepthFormat::D24UnormS8Uint {
+            if let Some(d) = d24_dequantize4(keys) {
+                return d;
+            }
+        }
+        let [k0, k1, k2, k3] = keys;
+        [
+            self.dequantize(k0),
+            self.dequantize(k1),
+            self.dequantize(k2),
+            self.dequantize(k3),
+        ]
+    }
+}
+
+/// [`DepthFormat::dequantize`] of four D24 keys with SSE2, the same operations lane by lane:
+/// the key as a double, times the double reciprocal of 2^24 - 1, rounded to f32. `None` where a
+/// key has its top bit set (the signed conversion would misread it).
+#[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+#[inline(always)]
+fn d24_dequantize4(keys: [u32; 4]) -> Option<[f32; 4]> {
+    // SAFETY: SSE2 is enabled (the cfg above); `[u32; 4]`, `__m128i`, `__m128` and `[f32; 4]`
+    // have the same size, and every bit pattern is valid for each.
+    unsafe {
+        use std::arch::x86_64::*;
+        let k = std::mem::transmute::<[u32; 4], __m128i>(keys);
+        if _mm_movemask_ps(_mm_castsi128_ps(k)) != 0 {
+            return None;
+        }
+        // Keys below 2^31 read the same as i32, and every i32 is exact in a double.
+        let scale = _mm_set1_pd(1.0 / 16_777_215.0);
+        let lo = _mm_cvtpd_ps(_mm_mul_pd(_mm_cvtepi32_pd(k), scale));
+        let hi = _mm_cvtpd_ps(_mm_mul_pd(_mm_cvtepi32_pd(_mm_unpackhi_epi64(k, k)), scale));
+        Some(std::mem::transmute::<__m128, [f32; 4]>(_mm_movelh_ps(
+            lo, hi,
+        )))
+    }
 }
 
 /// [`DepthFormat::quantize`] of four depths to D24 keys with SSE2, lane by lane the same
@@ -445,6 +489,31 @@ mod tests {
         // Keys round-trip through quantize.
         for k in [1u32, 2, 255, 1 << 12, 0x80_0000, 0xFF_FFFE] {
             assert_eq!(f.quantize(f.dequantize(k)), k);
+        }
+    }
+
+    #[test]
+    fn four_keys_dequantize_as_each_key_does() {
+        // Every D24 key in groups of four (the vector path), then keys with high bits set
+        // (the per-key path) and float keys.
+        for f in [DepthFormat::D24UnormS8Uint, DepthFormat::D32Float] {
+            for base in (0u32..1 << 24).step_by(4) {
+                let keys = [base, base + 1, base + 2, base + 3];
+                let want = keys.map(|k| f.dequantize(k).to_bits());
+                assert_eq!(f.dequantize4(keys).map(f32::to_bits), want);
+            }
+            for keys in [
+                [0x8000_0000, 1, 2, 3],
+                [5, u32::MAX, 0x7FFF_FFFF, 0x0100_0000],
+                [0x3F80_0000, 0x7FC0_0000, 0xFF80_0000, 0x8000_0000],
+            ] {
+                let want = keys.map(|k| f.dequantize(k).to_bits());
+                assert_eq!(
+                    f.dequantize4(keys).map(f32::to_bits),
+                    want,
+                    "{f:?} {keys:x?}"
+                );
+            }
         }
     }
 

@@ -747,19 +747,64 @@ impl Sampler {
         let (wf, hf) = (w as f32, h as f32);
         let (i0, a) = floor_fract4([0, 1, 2, 3].map(|l| uv[l].x * wf - 0.5));
         let (j0, b) = floor_fract4([0, 1, 2, 3].map(|l| uv[l].y * hf - 0.5));
-        let taps = match (self.wrap_u.taps4(i0, w), self.wrap_v.taps4(j0, h)) {
-            (Some(xs), Some(ys)) => tex.fetch_footprints(0, xs, ys),
+        // The stored values by tap (`d[k][l]`: tap k of lane l).
+        let d = match (self.wrap_u.taps4(i0, w), self.wrap_v.taps4(j0, h)) {
+            (Some(xs), Some(ys)) => tex.fetch_footprints_red(0, xs, ys),
             // Some tap reads the border.
-            _ => [0, 1, 2, 3].map(|l| self.bilinear_taps(tex, 0, i0[l], j0[l], 0)),
+            _ => {
+                let t = [0, 1, 2, 3].map(|l| self.bilinear_taps(tex, 0, i0[l], j0[l], 0));
+                let tap = |k: usize| [t[0][k].x, t[1][k].x, t[2][k].x, t[3][k].x];
+                [tap(0), tap(1), tap(2), tap(3)]
+            }
         };
+        let z = [0, 1, 2, 3].map(|l| z_ref[l].clamp(0.0, 1.0));
+        pcf4(op, d, z, a, b)
+    }
+}
+
+/// The 2x2 compare weighting of four lanes, as [`Sampler::sample_compare`] weighs one: each
+/// tap passes (1) or fails (0) `z OP d`, and the results are weighed by the lane's fractions
+/// `a`, `b` (`d[k][l]` is tap k of lane l). SSE2 runs the four lanes side by side, with the
+/// same IEEE operations in the same order and the comparisons' NaN rules of `PartialOrd`.
+#[inline(always)]
+fn pcf4(op: CompareFunction, d: [[f32; 4]; 4], z: [f32; 4], a: [f32; 4], b: [f32; 4]) -> [f32; 4] {
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+    // SAFETY: SSE2 is enabled (the cfg above); `[f32; 4]` and `__m128` have the same size and
+    // every bit pattern is valid for both.
+    unsafe {
+        use std::arch::x86_64::*;
+        let v = |x: [f32; 4]| std::mem::transmute::<[f32; 4], __m128>(x);
+        let (z, a, b) = (v(z), v(a), v(b));
+        let one = _mm_set1_ps(1.0);
+        let pass = |d: [f32; 4]| {
+            let d = v(d);
+            let m = match op {
+                CompareFunction::Never => _mm_setzero_ps(),
+                CompareFunction::Less => _mm_cmplt_ps(z, d),
+                CompareFunction::Equal => _mm_cmpeq_ps(z, d),
+                CompareFunction::LessEqual => _mm_cmple_ps(z, d),
+                CompareFunction::Greater => _mm_cmpgt_ps(z, d),
+                // Unordered compares are not equal, as `!=` says.
+                CompareFunction::NotEqual => _mm_cmpneq_ps(z, d),
+                CompareFunction::GreaterEqual => _mm_cmpge_ps(z, d),
+                CompareFunction::Always => _mm_cmpeq_ps(one, one),
+            };
+            _mm_and_ps(m, one)
+        };
+        let (na, nb) = (_mm_sub_ps(one, a), _mm_sub_ps(one, b));
+        let top = _mm_add_ps(_mm_mul_ps(pass(d[0]), na), _mm_mul_ps(pass(d[1]), a));
+        let bottom = _mm_add_ps(_mm_mul_ps(pass(d[2]), na), _mm_mul_ps(pass(d[3]), a));
+        let out = _mm_add_ps(_mm_mul_ps(top, nb), _mm_mul_ps(bottom, b));
+        std::mem::transmute::<__m128, [f32; 4]>(out)
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "sse2")))]
+    {
         let mut out = [0.0; 4];
         for (l, o) in out.iter_mut().enumerate() {
-            let z = z_ref[l].clamp(0.0, 1.0);
-            let pass = |t: Vec4| if op.test(z, t.x) { 1.0 } else { 0.0 };
-            let [d00, d10, d01, d11] = taps[l].map(pass);
+            let pass = |k: usize| if op.test(z[l], d[k][l]) { 1.0 } else { 0.0 };
             let (a, b) = (a[l], b[l]);
-            let top = d00 * (1.0 - a) + d10 * a;
-            let bottom = d01 * (1.0 - a) + d11 * a;
+            let top = pass(0) * (1.0 - a) + pass(1) * a;
+            let bottom = pass(2) * (1.0 - a) + pass(3) * a;
             *o = top * (1.0 - b) + bottom * b;
         }
         out

@@ -533,6 +533,47 @@ impl DepthStencilTarget {
         out
     }
 
+    /// [`depth_footprint`](Self::depth_footprint) of four footprints, by tap: `out[k][l]` is
+    /// tap k (in `depth_footprint`'s order) of footprint l, whose columns are `xs[0][l]`,
+    /// `xs[1][l]` and rows `ys[0][l]`, `ys[1][l]`. The tiled address splits into a part of
+    /// the row and a part of the column, so each footprint computes two of each, and the
+    /// keys are dequantized four at a time.
+    #[inline(always)]
+    pub fn depth_footprints(&self, xs: [[u32; 4]; 2], ys: [[u32; 4]; 2]) -> [[f32; 4]; 4] {
+        let keys = if let Some(k) = self.pending_depth {
+            [[k; 4]; 4]
+        } else {
+            let (w, h) = (self.width(), self.height());
+            // `grid.index(x, y)` is `row(y) + col(x)`.
+            let tile_row = self.grid.tiles_x as usize * TILE_PIXELS;
+            let col = |x: u32| {
+                let x = x.min(w - 1);
+                (x >> TILE_SHIFT) as usize * TILE_PIXELS + (x & (TILE_SIZE - 1)) as usize
+            };
+            let row = |y: u32| {
+                let y = y.min(h - 1);
+                (y >> TILE_SHIFT) as usize * tile_row + ((y & (TILE_SIZE - 1)) * TILE_SIZE) as usize
+            };
+            let mut keys = [[0u32; 4]; 4];
+            for l in 0..4 {
+                let (c0, c1) = (col(xs[0][l]), col(xs[1][l]));
+                let (r0, r1) = (row(ys[0][l]), row(ys[1][l]));
+                keys[0][l] = self.depth[r0 + c0];
+                keys[1][l] = self.depth[r0 + c1];
+                keys[2][l] = self.depth[r1 + c0];
+                keys[3][l] = self.depth[r1 + c1];
+            }
+            keys
+        };
+        let f = self.format;
+        [
+            f.dequantize4(keys[0]),
+            f.dequantize4(keys[1]),
+            f.dequantize4(keys[2]),
+            f.dequantize4(keys[3]),
+        ]
+    }
+
     /// Stencil at pixel (x, y) (0 without a stencil aspect).
     pub fn stencil(&self, x: u32, y: u32) -> u8 {
         assert!(
@@ -611,6 +652,59 @@ mod tests {
         // Past the edge: clamped, like depth_clamped.
         let f = t.depth_footprint([69, 900], [39, 40]);
         assert_eq!(f, [t.depth(69, 39); 4]);
+    }
+
+    #[test]
+    fn four_footprints_are_four_single_footprints() {
+        let mut t = ramp_target();
+        // Across tile edges (63/64), at and past the target's edges (69, 39), far outside.
+        let xs = [[0, 63, 68, 900], [1, 64, 69, 901]];
+        let ys = [[0, 31, 38, 63], [1, 32, 39, u32::MAX]];
+        for pass in 0..2 {
+            let by_tap = t.depth_footprints(xs, ys);
+            for l in 0..4 {
+                let one = t.depth_footprint([xs[0][l], xs[1][l]], [ys[0][l], ys[1][l]]);
+                for k in 0..4 {
+                    assert_eq!(by_tap[k][l].to_bits(), one[k].to_bits(), "tap {k} lane {l}");
+                }
+            }
+            // Then the same under a pending clear.
+            if pass == 0 {
+                t.clear_depth(0.25);
+                assert_eq!(t.depth_footprints(xs, ys), [[t.depth(5, 5); 4]; 4]);
+            }
+        }
+    }
+
+    #[test]
+    fn quad_compares_are_point_compares_for_every_function() {
+        let t = ramp_target();
+        let stored = t.depth(3, 2);
+        // References at, below and above stored depths, out of [0, 1], and NaN.
+        let refs = [stored, 0.0, 1.0, -0.5, 1.5, f32::NAN, 0.37, t.depth(4, 2)];
+        for op in CompareFunction::ALL {
+            for wrap in [Wrap::ClampToEdge, Wrap::ClampToBorder, Wrap::Repeat] {
+                let s = Sampler {
+                    wrap_u: wrap,
+                    wrap_v: wrap,
+                    compare: Some(op),
+                    ..Sampler::default()
+                };
+                for k in 0..400 {
+                    let uv = |j: usize| {
+                        let k = (k * 4 + j) as f32;
+                        Vec2::new((k % 97.0) / 90.0 - 0.03, (k % 89.0) / 84.0 - 0.03)
+                    };
+                    let at = [uv(0), uv(1), uv(2), uv(3)];
+                    let z = [0, 1, 2, 3].map(|j| refs[(k + 3 * j) % refs.len()]);
+                    let quad = s.sample_compare_quad(&t, at, z);
+                    for l in 0..4 {
+                        let one = s.sample_compare(&t, at[l], z[l]);
+                        assert_eq!(quad[l].to_bits(), one.to_bits(), "{op:?} {wrap:?} {l}");
+                    }
+                }
+            }
+        }
     }
 
     #[test]

@@ -70,6 +70,21 @@ pub trait TexelSource: Sync {
             |l: usize| self.fetch_footprint(level, [xs[0][l], xs[1][l]], [ys[0][l], ys[1][l]], 0);
         [at(0), at(1), at(2), at(3)]
     }
+    /// The first channel (red, or depth) of the texels of four footprints, by tap: `out[k][l]`
+    /// is texel k (in [`fetch_footprint`](Self::fetch_footprint)'s order) of footprint l,
+    /// with footprints as in [`fetch_footprints`](Self::fetch_footprints). Depth comparisons
+    /// read this, one channel for four lanes side by side.
+    #[inline(always)]
+    fn fetch_footprints_red(
+        &self,
+        level: u32,
+        xs: [[u32; 4]; 2],
+        ys: [[u32; 4]; 2],
+    ) -> [[f32; 4]; 4] {
+        let f = self.fetch_footprints(level, xs, ys);
+        let tap = |k: usize| [f[0][k].x, f[1][k].x, f[2][k].x, f[3][k].x];
+        [tap(0), tap(1), tap(2), tap(3)]
+    }
 }
 
 /// One mip level.
@@ -490,6 +505,10 @@ impl TexelSource for DepthStencilTarget {
     fn fetch_footprint(&self, _: u32, xs: [u32; 2], ys: [u32; 2], _: u32) -> [Vec4; 4] {
         let d = self.depth_footprint(xs, ys);
         crate::map4(d, Vec4::splat)
+    }
+    #[inline(always)]
+    fn fetch_footprints_red(&self, _: u32, xs: [[u32; 4]; 2], ys: [[u32; 4]; 2]) -> [[f32; 4]; 4] {
+        self.depth_footprints(xs, ys)
     }
 }
 

@@ -489,10 +489,17 @@ impl Sampler {
         lambda: f32,
     ) -> [Vec4; 4] {
         let (level, f, next) = self.pick_levels(lambda, tex);
+        // The coordinates by component, once for both levels: with the points array passed
+        // down, its 32-byte copy waited on the two 16-byte stores that built it (a failed
+        // store forward, 3% of phong_tex's samples).
+        let uv = (
+            [at[0].x, at[1].x, at[2].x, at[3].x],
+            [at[0].y, at[1].y, at[2].y, at[3].y],
+        );
         // Loops, not `array::map` closures, so that the filtering inlines into the caller.
-        let mut out = self.filter_quad(tex, level, at, f);
+        let mut out = self.filter_quad(tex, level, uv, f);
         if let Some((d, t)) = next {
-            let second = self.filter_quad(tex, d, at, f);
+            let second = self.filter_quad(tex, d, uv, f);
             for (a, s) in out.iter_mut().zip(second) {
                 *a = *a + (s - *a) * t;
             }
@@ -573,20 +580,20 @@ impl Sampler {
         &self,
         tex: &impl TexelSource,
         level: u32,
-        at: [Vec2; 4],
+        (us, vs): ([f32; 4], [f32; 4]),
         f: Filter,
     ) -> [Vec4; 4] {
         let mut out = [Vec4::ZERO; 4];
         if f != Filter::Linear {
-            for (o, &p) in out.iter_mut().zip(&at) {
-                *o = self.filter_2d(tex, level, p, 0, f);
+            for (l, o) in out.iter_mut().enumerate() {
+                *o = self.filter_2d(tex, level, Vec2::new(us[l], vs[l]), 0, f);
             }
             return out;
         }
         let (w, h) = tex.level_size(level);
         let (wf, hf) = (w as f32, h as f32);
-        let (i0, a) = floor_fract4([0, 1, 2, 3].map(|l| at[l].x * wf - 0.5));
-        let (j0, b) = floor_fract4([0, 1, 2, 3].map(|l| at[l].y * hf - 0.5));
+        let (i0, a) = floor_fract4([0, 1, 2, 3].map(|l| us[l] * wf - 0.5));
+        let (j0, b) = floor_fract4([0, 1, 2, 3].map(|l| vs[l] * hf - 0.5));
         match (self.wrap_u.taps4(i0, w), self.wrap_v.taps4(j0, h)) {
             (Some(xs), Some(ys)) => {
                 let taps = tex.fetch_footprints(level, xs, ys);

@@ -461,9 +461,12 @@ impl TexelSource for Texture {
             r1 + xs[1] as usize,
         ];
         if self.format == ColorFormat::Rgba8Unorm {
-            // The common case without a format dispatch per texel.
+            // The common case without a format dispatch per texel, and the level read as
+            // whole texels: one bounds check per texel instead of a range's two and its
+            // overflow check.
+            let (texels, _) = l.data.as_chunks::<4>();
             return crate::map4(idx, |i| {
-                let p = &l.data[i * 4..i * 4 + 4];
+                let p = texels[i];
                 Vec4::new(p[0] as f32, p[1] as f32, p[2] as f32, p[3] as f32) * (1.0 / 255.0)
             });
         }

@@ -11,17 +11,6 @@ use protok::*;
 const S: u32 = 8;
 const RED: Vec4 = Vec4::new(1.0, 0.0, 0.0, 1.0);
 
-const COMPARES: [CompareFunction; 8] = [
-    CompareFunction::Never,
-    CompareFunction::Less,
-    CompareFunction::Equal,
-    CompareFunction::LessEqual,
-    CompareFunction::Greater,
-    CompareFunction::NotEqual,
-    CompareFunction::GreaterEqual,
-    CompareFunction::Always,
-];
-
 /// `new OP stored`, from the specification's table.
 fn compare_ref<T: PartialOrd>(f: CompareFunction, new: T, stored: T) -> bool {
     match f {
@@ -51,7 +40,7 @@ fn draw_full(
 #[test]
 fn every_depth_compare_function_follows_its_formula() {
     let stored = 0.5f32;
-    for f in COMPARES {
+    for f in CompareFunction::ALL {
         for incoming in [0.25f32, 0.5, 0.75] {
             for write in [true, false] {
                 for via_draw in [false, true] {
@@ -346,7 +335,7 @@ fn stencil_compare_functions_and_read_mask() {
         (0x21, 0x12),
         (0xFF, 0),
     ];
-    for f in COMPARES {
+    for f in CompareFunction::ALL {
         for &(reference, stored) in &pairs {
             for read_mask in [0xFFu8, 0x0F, 0xF0] {
                 let face = StencilFace {

@@ -714,9 +714,7 @@ impl Sampler {
                 let (a, b) = (fract(u), fract(v));
                 // The 2x2 stored depths (one footprint fetch where every tap is a texel).
                 let d = crate::map4(self.bilinear_taps(tex, 0, i0, j0, 0), |t| t.x);
-                let top = pass(d[0]) * (1.0 - a) + pass(d[1]) * a;
-                let bottom = pass(d[2]) * (1.0 - a) + pass(d[3]) * a;
-                top * (1.0 - b) + bottom * b
+                pcf1(op, d, z, a, b)
             }
         }
     }
@@ -808,14 +806,21 @@ fn pcf4(op: CompareFunction, d: [[f32; 4]; 4], z: [f32; 4], a: [f32; 4], b: [f32
     {
         let mut out = [0.0; 4];
         for (l, o) in out.iter_mut().enumerate() {
-            let pass = |k: usize| if op.test(z[l], d[k][l]) { 1.0 } else { 0.0 };
-            let (a, b) = (a[l], b[l]);
-            let top = pass(0) * (1.0 - a) + pass(1) * a;
-            let bottom = pass(2) * (1.0 - a) + pass(3) * a;
-            *o = top * (1.0 - b) + bottom * b;
+            *o = pcf1(op, [d[0][l], d[1][l], d[2][l], d[3][l]], z[l], a[l], b[l]);
         }
         out
     }
+}
+
+/// The 2x2 compare weighting of one lane: each tap `d[k]` (in
+/// [`TexelSource::fetch_footprint`]'s order) passes (1) or fails (0) `z OP d[k]`, and the
+/// results are weighed bilinearly by the fractions `a` (along u) and `b` (along v).
+#[inline(always)]
+fn pcf1(op: CompareFunction, d: [f32; 4], z: f32, a: f32, b: f32) -> f32 {
+    let pass = |k: usize| if op.test(z, d[k]) { 1.0 } else { 0.0 };
+    let top = pass(0) * (1.0 - a) + pass(1) * a;
+    let bottom = pass(2) * (1.0 - a) + pass(3) * a;
+    top * (1.0 - b) + bottom * b
 }
 
 /// The cube face and its (u, v) in [0, 1] for a direction, by the seed's rule: the

@@ -72,12 +72,35 @@ impl TileGrid {
         })
     }
 
-    /// Index of pixel (x, y) in tiled storage.
+    /// Index of pixel (x, y) in tiled storage: [`row_offset`](Self::row_offset)`(y)` plus
+    /// [`col_offset`](Self::col_offset)`(x)`.
+    ///
+    /// ```
+    /// # use protok::*;
+    /// let t = ColorTarget::new(100, 70, ColorFormat::Rgba8Unorm).unwrap();
+    /// let g = t.grid();
+    /// // Pixel (65, 1) is the second row of the second tile (64x64 tiles).
+    /// assert_eq!(g.index(65, 1), 64 * 64 + 64 + 1);
+    /// assert_eq!(g.index(65, 1), g.row_offset(1) + g.col_offset(65));
+    /// ```
     #[inline(always)]
     pub fn index(&self, x: u32, y: u32) -> usize {
-        let tile = (y >> TILE_SHIFT) * self.tiles_x + (x >> TILE_SHIFT);
-        tile as usize * TILE_PIXELS
-            + ((y & (TILE_SIZE - 1)) * TILE_SIZE + (x & (TILE_SIZE - 1))) as usize
+        self.row_offset(y) + self.col_offset(x)
+    }
+
+    /// The part of [`index`](Self::index) that depends on the row: the start of the row's
+    /// tile row, plus the row within its tile.
+    #[inline(always)]
+    pub fn row_offset(&self, y: u32) -> usize {
+        (y >> TILE_SHIFT) as usize * self.tiles_x as usize * TILE_PIXELS
+            + ((y & (TILE_SIZE - 1)) * TILE_SIZE) as usize
+    }
+
+    /// The part of [`index`](Self::index) that depends on the column: the start of the
+    /// column's tile within a tile row, plus the column within its tile.
+    #[inline(always)]
+    pub fn col_offset(&self, x: u32) -> usize {
+        (x >> TILE_SHIFT) as usize * TILE_PIXELS + (x & (TILE_SIZE - 1)) as usize
     }
 }
 
@@ -544,16 +567,9 @@ impl DepthStencilTarget {
             [[k; 4]; 4]
         } else {
             let (w, h) = (self.width(), self.height());
-            // `grid.index(x, y)` is `row(y) + col(x)`.
-            let tile_row = self.grid.tiles_x as usize * TILE_PIXELS;
-            let col = |x: u32| {
-                let x = x.min(w - 1);
-                (x >> TILE_SHIFT) as usize * TILE_PIXELS + (x & (TILE_SIZE - 1)) as usize
-            };
-            let row = |y: u32| {
-                let y = y.min(h - 1);
-                (y >> TILE_SHIFT) as usize * tile_row + ((y & (TILE_SIZE - 1)) * TILE_SIZE) as usize
-            };
+            // `grid.index(x, y)` is `row_offset(y) + col_offset(x)`.
+            let col = |x: u32| self.grid.col_offset(x.min(w - 1));
+            let row = |y: u32| self.grid.row_offset(y.min(h - 1));
             let mut keys = [[0u32; 4]; 4];
             for l in 0..4 {
                 let (c0, c1) = (col(xs[0][l]), col(xs[1][l]));

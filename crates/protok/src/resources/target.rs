@@ -542,42 +542,32 @@ impl DepthStencilTarget {
     }
 
     /// The stored depths at (xs[0], ys[0]), (xs[1], ys[0]), (xs[0], ys[1]), (xs[1], ys[1]),
-    /// coordinates clamped to the edge: [`depth_clamped`](Self::depth_clamped) of each.
+    /// coordinates clamped to the edge: [`depth_clamped`](Self::depth_clamped) of each, with
+    /// the four keys dequantized together.
     #[inline(always)]
     pub fn depth_footprint(&self, xs: [u32; 2], ys: [u32; 2]) -> [f32; 4] {
-        let (w, h) = (self.width(), self.height());
-        let (x0, x1) = (xs[0].min(w - 1), xs[1].min(w - 1));
-        let (y0, y1) = (ys[0].min(h - 1), ys[1].min(h - 1));
-        let at = [(x0, y0), (x1, y0), (x0, y1), (x1, y1)];
-        let mut out = [0.0; 4];
-        for (o, (x, y)) in out.iter_mut().zip(at) {
-            *o = self.format.dequantize(self.key(self.grid.index(x, y)));
-        }
-        out
+        let keys = match self.pending_depth {
+            Some(k) => [k; 4],
+            None => self.footprint_keys(xs, ys),
+        };
+        self.format.dequantize4(keys)
     }
 
     /// [`depth_footprint`](Self::depth_footprint) of four footprints, by tap: `out[k][l]` is
     /// tap k (in `depth_footprint`'s order) of footprint l, whose columns are `xs[0][l]`,
-    /// `xs[1][l]` and rows `ys[0][l]`, `ys[1][l]`. The tiled address splits into a part of
-    /// the row and a part of the column, so each footprint computes two of each, and the
+    /// `xs[1][l]` and rows `ys[0][l]`, `ys[1][l]`. The pending clear is checked once, and the
     /// keys are dequantized four at a time.
     #[inline(always)]
     pub fn depth_footprints(&self, xs: [[u32; 4]; 2], ys: [[u32; 4]; 2]) -> [[f32; 4]; 4] {
         let keys = if let Some(k) = self.pending_depth {
             [[k; 4]; 4]
         } else {
-            let (w, h) = (self.width(), self.height());
-            // `grid.index(x, y)` is `row_offset(y) + col_offset(x)`.
-            let col = |x: u32| self.grid.col_offset(x.min(w - 1));
-            let row = |y: u32| self.grid.row_offset(y.min(h - 1));
             let mut keys = [[0u32; 4]; 4];
             for l in 0..4 {
-                let (c0, c1) = (col(xs[0][l]), col(xs[1][l]));
-                let (r0, r1) = (row(ys[0][l]), row(ys[1][l]));
-                keys[0][l] = self.depth[r0 + c0];
-                keys[1][l] = self.depth[r0 + c1];
-                keys[2][l] = self.depth[r1 + c0];
-                keys[3][l] = self.depth[r1 + c1];
+                let f = self.footprint_keys([xs[0][l], xs[1][l]], [ys[0][l], ys[1][l]]);
+                for (tap, key) in keys.iter_mut().zip(f) {
+                    tap[l] = key;
+                }
             }
             keys
         };
@@ -587,6 +577,24 @@ impl DepthStencilTarget {
             f.dequantize4(keys[1]),
             f.dequantize4(keys[2]),
             f.dequantize4(keys[3]),
+        ]
+    }
+
+    /// The stored keys of a footprint (in [`depth_footprint`](Self::depth_footprint)'s
+    /// order), coordinates clamped to the edge, without the pending clear. The tiled address
+    /// is `row_offset(y) + col_offset(x)`, so the footprint computes two of each.
+    #[inline(always)]
+    fn footprint_keys(&self, xs: [u32; 2], ys: [u32; 2]) -> [u32; 4] {
+        let (w, h) = (self.width(), self.height());
+        let col = |x: u32| self.grid.col_offset(x.min(w - 1));
+        let row = |y: u32| self.grid.row_offset(y.min(h - 1));
+        let (c0, c1) = (col(xs[0]), col(xs[1]));
+        let (r0, r1) = (row(ys[0]), row(ys[1]));
+        [
+            self.depth[r0 + c0],
+            self.depth[r0 + c1],
+            self.depth[r1 + c0],
+            self.depth[r1 + c1],
         ]
     }
 

@@ -332,8 +332,9 @@ impl<S: TexelSource, V: PhongInput> PhongFs<'_, S, V> {
         }
     }
 
-    /// [`Self::lit`] of the live lanes of a quad (1 for the others): one
-    /// [`Sampler::sample_compare_quad`] where every lane has its light-space position.
+    /// [`Self::lit`] of the live lanes of a quad: one [`Sampler::sample_compare_quad`] of
+    /// all four lanes where every lane has its light-space position (the other lanes' values
+    /// are unspecified), else each live lane's own lookup (1 for the others).
     #[inline(always)]
     fn lit_quad(&self, quad: &Quad<V>, live: u8) -> [f32; 4] {
         let mut lit = [1.0; 4];
@@ -345,17 +346,13 @@ impl<S: TexelSource, V: PhongInput> PhongFs<'_, S, V> {
             // Written out rather than `array::map` (see `shade_quad`).
             let uv = |p: Vec3| Vec2::new(p.x, p.y);
             let z = |p: Vec3| p.z - bias;
-            let quad_lit = s.sample_compare_quad(
+            // Every lane's value, the helpers' too: their colours are never written, and a
+            // copy of only the live lanes cost a branch per lane.
+            return s.sample_compare_quad(
                 *map,
                 [uv(p0), uv(p1), uv(p2), uv(p3)],
                 [z(p0), z(p1), z(p2), z(p3)],
             );
-            for (k, l) in lit.iter_mut().enumerate() {
-                if live & (1 << k) != 0 {
-                    *l = quad_lit[k];
-                }
-            }
-            return lit;
         }
         for (k, v) in quad.varyings.iter().enumerate() {
             if live & (1 << k) != 0 {

@@ -313,7 +313,8 @@ fn list_ids<T: Copy + Into<u32> + Sync + RestartValue>(
         restart,
         stride,
     } = draw;
-    let id_of = |r: T| r.into() as i64 + base_vertex as i64;
+    let id_of_u32 = |r: u32| r as i64 + base_vertex as i64;
+    let id_of = |r: T| id_of_u32(r.into());
     // Ids past the last whole primitive are validated but not kept (nor counted in the
     // id range), as in the serial loop.
     let keep = src.len() / stride * stride;
@@ -329,6 +330,33 @@ fn list_ids<T: Copy + Into<u32> + Sync + RestartValue>(
         .map(|(c, raw)| {
             let (mut lo, mut hi) = (u32::MAX, 0u32);
             let start = c * IDS_CHUNK;
+            // Kept ids of the chunk (the rest lies past the last whole primitive).
+            let kept = keep.saturating_sub(start).min(raw.len());
+            if !restart {
+                // Without restart, the smallest and largest raw index of the chunk settle it
+                // (two branch-free reductions, which vectorise): every id is in range when
+                // both are. Only a chunk with a bad index takes the loop below, which finds
+                // the first one.
+                let range = |r: &[T]| {
+                    r.iter().fold((u32::MAX, 0u32), |(lo, hi), &v| {
+                        let v: u32 = v.into();
+                        (lo.min(v), hi.max(v))
+                    })
+                };
+                let (raw_lo, raw_hi) = range(raw);
+                if id_of_u32(raw_lo) >= 0 && id_of_u32(raw_hi) < nverts as i64 {
+                    let (klo, khi) = if kept == raw.len() {
+                        (raw_lo, raw_hi)
+                    } else {
+                        range(&raw[..kept])
+                    };
+                    return if kept == 0 {
+                        (lo, hi, None)
+                    } else {
+                        (id_of_u32(klo) as u32, id_of_u32(khi) as u32, None)
+                    };
+                }
+            }
             for (k, &r) in raw.iter().enumerate() {
                 if restart && r.into() == T::RESTART {
                     return (lo, hi, Some(Stop::Restart));
@@ -679,15 +707,51 @@ mod tests {
         let run = |draw: Draw<u8>, t: Topology, restart: bool| {
             pool.install(|| assemble(&draw, t, restart))
         };
-        for (t, stride) in [(Topology::TriangleList, 3), (Topology::LineList, 2)] {
+        // With restart on (the checking loop) and off (the chunks' index range).
+        for (t, stride, restart) in [
+            (Topology::TriangleList, 3, true),
+            (Topology::LineList, 2, true),
+            (Topology::TriangleList, 3, false),
+            (Topology::LineList, 2, false),
+        ] {
             let draw = Draw::new(&v).indexed(Indices::U32(&idx)).base_vertex(7);
-            let a = run(draw, t, true).unwrap();
+            let a = run(draw, t, restart).unwrap();
             let want = expected_ids(&idx, 7, stride);
             assert_eq!(a.ids, want);
             assert_eq!(a.min_id, *want.iter().min().unwrap());
             assert_eq!(a.max_id, *want.iter().max().unwrap());
             assert_eq!(a.len(), n / stride);
         }
+        // The id range counts only whole primitives: the extremes in the dropped tail of
+        // the last chunk are validated but not kept.
+        let mut ends = idx.clone();
+        ends[n - 1] = 4999;
+        ends[n - 2] = 0;
+        let a = run(
+            Draw::new(&v).indexed(Indices::U32(&ends)),
+            Topology::TriangleList,
+            false,
+        )
+        .unwrap();
+        let want = expected_ids(&ends, 0, 3);
+        assert_eq!(
+            (a.min_id, a.max_id),
+            (*want.iter().min().unwrap(), *want.iter().max().unwrap())
+        );
+        assert!(want.iter().all(|&i| i != 4999));
+        // A negative base vertex that takes an index below zero.
+        let e = run(
+            Draw::new(&v).indexed(Indices::U32(&idx)).base_vertex(-20),
+            Topology::TriangleList,
+            false,
+        )
+        .unwrap_err();
+        let first_low = idx.iter().position(|&i| i < 20).unwrap();
+        assert!(
+            e.to_string()
+                .contains(&format!("at position {first_low} of")),
+            "{e}"
+        );
         let list = Topology::TriangleList;
         // 16-bit indices, and a range that starts inside the buffer.
         let idx16: Vec<u16> = idx.iter().map(|&i| i as u16).collect();

@@ -95,19 +95,23 @@ impl Wrap {
     /// branch per lane.
     #[inline(always)]
     fn taps4(self, i0: [i32; 4], size: u32) -> Option<[[u32; 4]; 2]> {
-        let i1 = i0.map(|i| i.wrapping_add(1));
+        let i1 = crate::map4(i0, |i| i.wrapping_add(1));
         let inside = i0
             .iter()
             .fold(true, |all, &i| all & ((i as u32) < size - 1));
         if inside {
-            return Some([i0.map(|i| i as u32), i1.map(|i| i as u32)]);
+            return Some([crate::map4(i0, |i| i as u32), crate::map4(i1, |i| i as u32)]);
         }
         let n = size as i32;
         match self {
             Wrap::Repeat if size.is_power_of_two() => {
-                Some([i0, i1].map(|c| c.map(|i| (i & (n - 1)) as u32)))
+                let wrap = |c: [i32; 4]| crate::map4(c, |i| (i & (n - 1)) as u32);
+                Some([wrap(i0), wrap(i1)])
             }
-            Wrap::ClampToEdge => Some([i0, i1].map(|c| c.map(|i| i.clamp(0, n - 1) as u32))),
+            Wrap::ClampToEdge => {
+                let clamp = |c: [i32; 4]| crate::map4(c, |i| i.clamp(0, n - 1) as u32);
+                Some([clamp(i0), clamp(i1)])
+            }
             _ => {
                 let mut taps = [[0u32; 4]; 2];
                 for (c, col) in [i0, i1].iter().zip(&mut taps) {
@@ -592,8 +596,8 @@ impl Sampler {
         }
         let (w, h) = tex.level_size(level);
         let (wf, hf) = (w as f32, h as f32);
-        let (i0, a) = floor_fract4([0, 1, 2, 3].map(|l| us[l] * wf - 0.5));
-        let (j0, b) = floor_fract4([0, 1, 2, 3].map(|l| vs[l] * hf - 0.5));
+        let (i0, a) = floor_fract4(crate::map4(us, |u| u * wf - 0.5));
+        let (j0, b) = floor_fract4(crate::map4(vs, |v| v * hf - 0.5));
         match (self.wrap_u.taps4(i0, w), self.wrap_v.taps4(j0, h)) {
             (Some(xs), Some(ys)) => {
                 let taps = tex.fetch_footprints(level, xs, ys);
@@ -750,8 +754,8 @@ impl Sampler {
         let op = self.compare.unwrap_or(CompareFunction::LessEqual);
         let (w, h) = tex.level_size(0);
         let (wf, hf) = (w as f32, h as f32);
-        let (i0, a) = floor_fract4([0, 1, 2, 3].map(|l| uv[l].x * wf - 0.5));
-        let (j0, b) = floor_fract4([0, 1, 2, 3].map(|l| uv[l].y * hf - 0.5));
+        let (i0, a) = floor_fract4(crate::map4(uv, |p| p.x * wf - 0.5));
+        let (j0, b) = floor_fract4(crate::map4(uv, |p| p.y * hf - 0.5));
         // The stored values by tap (`d[k][l]`: tap k of lane l).
         let d = match (self.wrap_u.taps4(i0, w), self.wrap_v.taps4(j0, h)) {
             (Some(xs), Some(ys)) => tex.fetch_footprints_red(0, xs, ys),
@@ -762,7 +766,7 @@ impl Sampler {
                 [tap(0), tap(1), tap(2), tap(3)]
             }
         };
-        let z = [0, 1, 2, 3].map(|l| z_ref[l].clamp(0.0, 1.0));
+        let z = crate::map4(z_ref, |z| z.clamp(0.0, 1.0));
         pcf4(op, d, z, a, b)
     }
 }

@@ -25,6 +25,13 @@ pub struct ClipVertex<V, const D: usize = MAX_CLIP_DISTANCES> {
     pub dist: [f32; D],
     /// One bit per plane the vertex is outside of (see [`ClipPlanes`]).
     pub outcode: u16,
+    /// The window position `(x, y, z, 1/w)` of [`SetupState::window_position`], which the
+    /// vertex stage computes once for each vertex inside every plane (outcode 0) of a draw
+    /// that rasterizes, for all the primitives that share the vertex. Zero elsewhere; read
+    /// only for primitives whose vertices are all inside.
+    ///
+    /// [`SetupState::window_position`]: crate::setup::SetupState::window_position
+    pub win: Vec4,
 }
 
 impl<V: Default, const D: usize> Default for ClipVertex<V, D> {
@@ -34,6 +41,7 @@ impl<V: Default, const D: usize> Default for ClipVertex<V, D> {
             var: V::default(),
             dist: [0.0; D],
             outcode: 0,
+            win: Vec4::ZERO,
         }
     }
 }
@@ -281,6 +289,7 @@ fn lerp_vertex<V: Varyings, const D: usize>(
         var: V::lerp(&a.var, &b.var, tf, s as f32),
         dist: std::array::from_fn(|i| a.dist[i] + (b.dist[i] - a.dist[i]) * tf),
         outcode: 0,
+        win: Vec4::ZERO,
     }
 }
 

@@ -633,6 +633,7 @@ impl Device {
                     first_instance,
                     n_inst,
                     run.planes,
+                    run.raster.as_ref().map(|r| r.2),
                     &mut shaded,
                 )
             });
@@ -942,8 +943,18 @@ impl<S> FrontCtx<'_, S> {
                             // Trivially inside every plane: no clipping, and the window
                             // vertices in a fixed array (written out: through `array::map`
                             // the three conversions were an out-of-line closure call each,
-                            // ~20% of tris).
-                            let w = [setup.to_window(a), setup.to_window(b), setup.to_window(c)];
+                            // ~20% of tris). The vertex stage's vertices have their window
+                            // positions already (each is shared by about six triangles of a
+                            // mesh; the divide and transform per triangle vertex were ~35%
+                            // of this loop in the shadow workload's profile).
+                            let to_window = |v: &ClipVertex<S::Out, D>| {
+                                if S::WINDOW {
+                                    WindowVertex::at(v.win, v.var)
+                                } else {
+                                    setup.to_window(v)
+                                }
+                            };
+                            let w = [to_window(a), to_window(b), to_window(c)];
                             setup.polygon(&w, prim_id, &mut prims);
                         } else {
                             planes.clip_triangle([a, b, c], &mut poly);
@@ -1101,6 +1112,10 @@ trait PrimSource<const D: usize>: Sync {
     type Out: Varyings;
     /// Per-chunk working memory (and counters).
     type Scratch: Default;
+    /// Whether the vertices passed to `f` by [`each`](Self::each) carry their window
+    /// position where they are inside every plane ([`ClipVertex::win`], set by the vertex
+    /// stage of a draw that rasterizes).
+    const WINDOW: bool;
     /// Their kind.
     fn kind(&self) -> PrimitiveKind;
     /// Calls `f` with the vertices (the first 1, 2 or 3 used) and primitive id of every
@@ -1139,6 +1154,8 @@ struct AssembledPrims<'s, V, const D: usize> {
 impl<V: Varyings, const D: usize> PrimSource<D> for AssembledPrims<'_, V, D> {
     type Out = V;
     type Scratch = ();
+    // The vertex stage's own vertices.
+    const WINDOW: bool = true;
     fn kind(&self) -> PrimitiveKind {
         self.ctx.topology.primitive()
     }
@@ -1216,6 +1233,8 @@ impl<I, O, const D: usize> Default for GeometryScratch<I, O, D> {
 impl<GS: GeometryShader, const D: usize> PrimSource<D> for GeometryPrims<'_, GS, D> {
     type Out = GS::Out;
     type Scratch = GeometryScratch<GS::In, GS::Out, D>;
+    // Emitted vertices get only their outcode; setup transforms them.
+    const WINDOW: bool = false;
     fn kind(&self) -> PrimitiveKind {
         self.gs.output().primitive()
     }
@@ -1257,6 +1276,7 @@ impl<GS: GeometryShader, const D: usize> PrimSource<D> for GeometryPrims<'_, GS,
                     var: o.varyings,
                     dist: std::array::from_fn(|i| o.clip_distances[i]),
                     outcode: 0,
+                    win: glam::Vec4::ZERO,
                 };
                 c.outcode = planes.outcode(&c);
                 c

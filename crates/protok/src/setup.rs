@@ -13,6 +13,7 @@ use crate::pipeline::{
 use crate::resources::format::DepthFormat;
 use crate::resources::target::{TileGrid, TILE_SHIFT, TILE_SIZE};
 use crate::varyings::{Varyings, Weights};
+use glam::Vec4;
 
 /// Sub-pixel bits of the rasterizer's fixed-point grid.
 pub const SUBPIXEL_BITS: u32 = 8;
@@ -45,6 +46,21 @@ pub struct WindowVertex<V> {
     pub inv_w: f32,
     /// Varyings.
     pub var: V,
+}
+
+impl<V> WindowVertex<V> {
+    /// The vertex at window position `(x, y, z, 1/w)` (see [`SetupState::window_position`])
+    /// with varyings `var`.
+    #[inline(always)]
+    pub fn at(p: Vec4, var: V) -> Self {
+        WindowVertex {
+            x: p.x,
+            y: p.y,
+            z: p.z,
+            inv_w: p.w,
+            var,
+        }
+    }
 }
 
 /// An edge function `E(X, Y) = a*X + b*Y + c` over sub-pixel coordinates; a sample is inside
@@ -191,21 +207,40 @@ impl SetupState {
     /// Perspective divide and viewport transform (y grows down the image).
     #[inline]
     pub fn to_window<V: Copy, const D: usize>(&self, v: &ClipVertex<V, D>) -> WindowVertex<V> {
-        let iw = 1.0 / v.pos.w;
-        let xn = v.pos.x * iw;
-        let yn = v.pos.y * iw;
-        let zn = v.pos.z * iw;
+        WindowVertex::at(self.window_position(v.pos), v.var)
+    }
+
+    /// The window position `(x, y, z, 1/w)` of clip-space position `pos`: its perspective
+    /// divide and viewport transform, as [`to_window`](Self::to_window) computes it.
+    ///
+    /// ```
+    /// use protok::glam::Vec4;
+    /// use protok::setup::SetupState;
+    /// use protok::{RasterState, Viewport};
+    ///
+    /// let s = SetupState::new(&Viewport::full(100, 50), [0, 0, 100, 50], &RasterState::default(), None);
+    /// // The clip-space centre at w = 2: the viewport's centre, depth z/w, 1/w = 0.5; the
+    /// // top right corner of the near plane at w = 1 (y grows down the image).
+    /// let at = |x, y, z, w| s.window_position(Vec4::new(x, y, z, w));
+    /// assert_eq!(at(0.0, 0.0, 1.0, 2.0), Vec4::new(50.0, 25.0, 0.5, 0.5));
+    /// assert_eq!(at(1.0, 1.0, 0.0, 1.0), Vec4::new(100.0, 0.0, 0.0, 1.0));
+    /// ```
+    #[inline(always)]
+    pub fn window_position(&self, pos: Vec4) -> Vec4 {
+        let iw = 1.0 / pos.w;
+        let xn = pos.x * iw;
+        let yn = pos.y * iw;
+        let zn = pos.z * iw;
         let z01 = match self.clip_depth {
             ClipDepth::ZeroToOne => zn,
             ClipDepth::NegativeOneToOne => zn * 0.5 + 0.5,
         };
-        WindowVertex {
-            x: self.ox + xn * self.sx,
-            y: self.oy - yn * self.sy,
-            z: self.min_depth + z01 * (self.max_depth - self.min_depth),
-            inv_w: iw,
-            var: v.var,
-        }
+        Vec4::new(
+            self.ox + xn * self.sx,
+            self.oy - yn * self.sy,
+            self.min_depth + z01 * (self.max_depth - self.min_depth),
+            iw,
+        )
     }
 
     /// Sets up a clipped polygon (a convex fan, 3 or more vertices) as triangles, lines or

@@ -4,12 +4,16 @@
 //! vertex id (the post-transform cache of a GPU, here complete for the draw), and each gets
 //! its clip outcode. A vertex sees only itself: the program receives one vertex and its ids.
 use crate::clip::{ClipPlanes, ClipVertex};
+use crate::setup::SetupState;
 use crate::shader::{VertexIds, VertexShader};
+use glam::Vec4;
 use rayon::prelude::*;
 
 /// Shades vertices `min_id ..= max_id` (those with `used[id - min_id]`, or all when `used` is
 /// `None`) for `instances` consecutive instances starting at instance id `first_instance`.
-/// The result holds `instances * span` vertices, instance-major.
+/// The result holds `instances * span` vertices, instance-major. With `setup` (a draw that
+/// rasterizes), each vertex inside every plane also gets its window position, once for all
+/// the primitives that share it.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn shade_vertices<VS: VertexShader, const D: usize>(
     vs: &VS,
@@ -20,6 +24,7 @@ pub(crate) fn shade_vertices<VS: VertexShader, const D: usize>(
     first_instance: u32,
     instances: u32,
     planes: &ClipPlanes,
+    setup: Option<&SetupState>,
     out: &mut Vec<ClipVertex<VS::Varyings, D>>,
 ) -> u64 {
     out.clear();
@@ -51,8 +56,12 @@ pub(crate) fn shade_vertices<VS: VertexShader, const D: usize>(
                     var: o.varyings,
                     dist: std::array::from_fn(|i| o.clip_distances[i]),
                     outcode: 0,
+                    win: Vec4::ZERO,
                 };
                 slot.outcode = planes.outcode(slot);
+                if let (0, Some(s)) = (slot.outcode, setup) {
+                    slot.win = s.window_position(slot.pos);
+                }
                 n += 1;
             }
             n

@@ -7,6 +7,8 @@
 //! eye plane are correct); x and y are clipped only against a guard band far outside the
 //! viewport, which keeps window coordinates inside the rasterizer's fixed-point range.
 use crate::pipeline::{ClipDepth, RasterState, Viewport, MAX_CLIP_DISTANCES};
+use crate::setup::SetupState;
+use crate::shader::VertexOutput;
 use crate::varyings::Varyings;
 use glam::Vec4;
 
@@ -26,12 +28,35 @@ pub struct ClipVertex<V, const D: usize = MAX_CLIP_DISTANCES> {
     /// One bit per plane the vertex is outside of (see [`ClipPlanes`]).
     pub outcode: u16,
     /// The window position `(x, y, z, 1/w)` of [`SetupState::window_position`], which the
-    /// vertex stage computes once for each vertex inside every plane (outcode 0) of a draw
-    /// that rasterizes, for all the primitives that share the vertex. Zero elsewhere; read
-    /// only for primitives whose vertices are all inside.
-    ///
-    /// [`SetupState::window_position`]: crate::setup::SetupState::window_position
+    /// vertex and geometry stages compute once for each vertex they output inside every
+    /// plane (outcode 0) in a draw that rasterizes, for all the primitives that share the
+    /// vertex. Zero elsewhere; read only for primitives whose vertices are all inside.
     pub win: Vec4,
+}
+
+impl<V, const D: usize> ClipVertex<V, D> {
+    /// The vertex a pre-raster stage outputs: its first `D` clip distances, its outcode
+    /// against `planes` and, with `setup` (a draw that rasterizes), its window position where
+    /// it is inside every plane.
+    #[inline(always)]
+    pub(crate) fn of_output(
+        o: VertexOutput<V>,
+        planes: &ClipPlanes,
+        setup: Option<&SetupState>,
+    ) -> Self {
+        let mut c = ClipVertex {
+            pos: o.position,
+            var: o.varyings,
+            dist: std::array::from_fn(|i| o.clip_distances[i]),
+            outcode: 0,
+            win: Vec4::ZERO,
+        };
+        c.outcode = planes.outcode(&c);
+        if let (0, Some(s)) = (c.outcode, setup) {
+            c.win = s.window_position(c.pos);
+        }
+        c
+    }
 }
 
 impl<V: Default, const D: usize> Default for ClipVertex<V, D> {

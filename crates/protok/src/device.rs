@@ -646,6 +646,7 @@ impl Device {
                     span: run.span,
                     topology: run.pipeline.topology,
                     planes: run.planes,
+                    setup: run.raster.as_ref().map(|r| r.2),
                     first_instance,
                 });
                 self.run_batches::<_, FS, D>(&src, run, total, batch, chunk);
@@ -943,18 +944,12 @@ impl<S> FrontCtx<'_, S> {
                             // Trivially inside every plane: no clipping, and the window
                             // vertices in a fixed array (written out: through `array::map`
                             // the three conversions were an out-of-line closure call each,
-                            // ~20% of tris). The vertex stage's vertices have their window
-                            // positions already (each is shared by about six triangles of a
-                            // mesh; the divide and transform per triangle vertex were ~35%
-                            // of this loop in the shadow workload's profile).
-                            let to_window = |v: &ClipVertex<S::Out, D>| {
-                                if S::WINDOW {
-                                    WindowVertex::at(v.win, v.var)
-                                } else {
-                                    setup.to_window(v)
-                                }
-                            };
-                            let w = [to_window(a), to_window(b), to_window(c)];
+                            // ~20% of tris). The vertices have their window positions
+                            // already (`ClipVertex::win`: each mesh vertex is shared by about
+                            // six triangles; the divide and transform per triangle vertex were
+                            // ~35% of this loop in the shadow workload's profile).
+                            let at = |v: &ClipVertex<S::Out, D>| WindowVertex::at(v.win, v.var);
+                            let w = [at(a), at(b), at(c)];
                             setup.polygon(&w, prim_id, &mut prims);
                         } else {
                             planes.clip_triangle([a, b, c], &mut poly);
@@ -1103,6 +1098,8 @@ struct SourceCtx<'s, V, const D: usize> {
     span: usize,
     topology: crate::pipeline::Topology,
     planes: &'s ClipPlanes,
+    /// The draw's setup where it rasterizes (for the window positions of emitted vertices).
+    setup: Option<&'s SetupState>,
     first_instance: u32,
 }
 
@@ -1112,10 +1109,6 @@ trait PrimSource<const D: usize>: Sync {
     type Out: Varyings;
     /// Per-chunk working memory (and counters).
     type Scratch: Default;
-    /// Whether the vertices passed to `f` by [`each`](Self::each) carry their window
-    /// position where they are inside every plane ([`ClipVertex::win`], set by the vertex
-    /// stage of a draw that rasterizes).
-    const WINDOW: bool;
     /// Their kind.
     fn kind(&self) -> PrimitiveKind;
     /// Calls `f` with the vertices (the first 1, 2 or 3 used) and primitive id of every
@@ -1154,8 +1147,6 @@ struct AssembledPrims<'s, V, const D: usize> {
 impl<V: Varyings, const D: usize> PrimSource<D> for AssembledPrims<'_, V, D> {
     type Out = V;
     type Scratch = ();
-    // The vertex stage's own vertices.
-    const WINDOW: bool = true;
     fn kind(&self) -> PrimitiveKind {
         self.ctx.topology.primitive()
     }
@@ -1233,8 +1224,6 @@ impl<I, O, const D: usize> Default for GeometryScratch<I, O, D> {
 impl<GS: GeometryShader, const D: usize> PrimSource<D> for GeometryPrims<'_, GS, D> {
     type Out = GS::Out;
     type Scratch = GeometryScratch<GS::In, GS::Out, D>;
-    // Emitted vertices get only their outcode; setup transforms them.
-    const WINDOW: bool = false;
     fn kind(&self) -> PrimitiveKind {
         self.gs.output().primitive()
     }
@@ -1269,18 +1258,12 @@ impl<GS: GeometryShader, const D: usize> PrimSource<D> for GeometryPrims<'_, GS,
             s.list.clear();
             strips_to_list(output, &s.strips, &mut s.list);
             s.clipped.clear();
-            let planes = self.ctx.planes;
-            s.clipped.extend(s.emitted.iter().map(|o| {
-                let mut c = ClipVertex {
-                    pos: o.position,
-                    var: o.varyings,
-                    dist: std::array::from_fn(|i| o.clip_distances[i]),
-                    outcode: 0,
-                    win: glam::Vec4::ZERO,
-                };
-                c.outcode = planes.outcode(&c);
-                c
-            }));
+            let (planes, setup) = (self.ctx.planes, self.ctx.setup);
+            s.clipped.extend(
+                s.emitted
+                    .iter()
+                    .map(|&o| ClipVertex::of_output(o, planes, setup)),
+            );
             s.counters.primitives += (s.list.len() / per) as u64;
             for prim in s.list.chunks_exact(per) {
                 let v = |j: usize| &s.clipped[prim[j.min(per - 1)] as usize];

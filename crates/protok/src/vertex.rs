@@ -6,7 +6,6 @@
 use crate::clip::{ClipPlanes, ClipVertex};
 use crate::setup::SetupState;
 use crate::shader::{VertexIds, VertexShader};
-use glam::Vec4;
 use rayon::prelude::*;
 
 /// Shades vertices `min_id ..= max_id` (those with `used[id - min_id]`, or all when `used` is
@@ -51,17 +50,7 @@ pub(crate) fn shade_vertices<VS: VertexShader, const D: usize>(
                         instance: first_instance.wrapping_add(inst),
                     },
                 );
-                *slot = ClipVertex {
-                    pos: o.position,
-                    var: o.varyings,
-                    dist: std::array::from_fn(|i| o.clip_distances[i]),
-                    outcode: 0,
-                    win: Vec4::ZERO,
-                };
-                slot.outcode = planes.outcode(slot);
-                if let (0, Some(s)) = (slot.outcode, setup) {
-                    slot.win = s.window_position(slot.pos);
-                }
+                *slot = ClipVertex::of_output(o, planes, setup);
                 n += 1;
             }
             n

@@ -9,7 +9,9 @@
 //! derivatives), with the early depth test whenever the shader cannot change its outcome.
 use crate::merge::{apply_write_mask, blend, depth_test, stencil_test, stencil_write};
 use crate::pipeline::{BlendState, CompareFunction, StencilState, MAX_COLOR_TARGETS};
-use crate::resources::format::{rgba8_quad_to_f32, unorm8x4_quad, ColorFormat, DepthFormat};
+use crate::resources::format::{
+    blend_over_rgba8_quad, rgba8_quad_to_f32, unorm8x4_quad, ColorFormat, DepthFormat,
+};
 use crate::resources::target::{ClearPixel, TILE_SHIFT, TILE_SIZE};
 use crate::setup::{block_inside, block_outside, RasterPrim, SUBPIXEL};
 use crate::shader::{FragmentOutput, FragmentShader, Quad};
@@ -1075,7 +1077,16 @@ fn merge_quad_tested<FS: FragmentShader, const M: u8>(
         store_rgba8_quad(tile.colors[0], quad_idx, unorm8x4_quad(colors), kept);
     } else if M & BLEND_RGBA8 != 0 {
         let tc = &be.targets[0];
-        if let Some(b) = &tc.blend {
+        if be.alpha_over {
+            let colors = crate::map4([0, 1, 2, 3], color);
+            let dst = load_rgba8_quad(tile.colors[0], quad_idx);
+            store_rgba8_quad(
+                tile.colors[0],
+                quad_idx,
+                blend_over_rgba8_quad(colors, dst),
+                kept,
+            );
+        } else if let Some(b) = &tc.blend {
             let dst = rgba8_quad_to_f32(load_rgba8_quad(tile.colors[0], quad_idx));
             let mut colors = [Vec4::ZERO; 4];
             for (l, c) in colors.iter_mut().enumerate() {

@@ -426,6 +426,63 @@ pub fn rgba8_quad_to_f32(px: [u32; 4]) -> [Vec4; 4] {
     }
 }
 
+/// `src` blended over the RGBA8 pixels `dst` of a quad with [`BlendState::ALPHA`]
+/// (`SrcAlpha` / `OneMinusSrcAlpha` / `Add`, colour and alpha alike) and encoded, lane by
+/// lane the same operations as the general path: the source clamped to [0, 1] (`Vec4::clamp`,
+/// NaN to 0), the destination decoded by [`unorm8_to_f32`], `src * a + dst * (1 - a)` and
+/// [`unorm8x4_quad`]'s encoding. Written over the sixteen channels as plain arrays, so that
+/// where 256-bit vectors are enabled it compiles to two vector operations a step, not four.
+///
+/// [`BlendState::ALPHA`]: crate::BlendState::ALPHA
+///
+/// ```
+/// # use protok::glam::Vec4;
+/// use protok::resources::format::blend_over_rgba8_quad;
+/// // Half-transparent red over opaque blue, and fully transparent white over grey.
+/// let src = [Vec4::new(1.0, 0.0, 0.0, 0.5), Vec4::new(1.0, 1.0, 1.0, 0.0), Vec4::ZERO, Vec4::ONE];
+/// let dst = [u32::from_le_bytes([0, 0, 255, 255]), u32::from_le_bytes([128; 4]), 0, 0];
+/// let out = blend_over_rgba8_quad(src, dst).map(u32::to_le_bytes);
+/// assert_eq!(out[0], [128, 0, 128, 191]);
+/// assert_eq!(out[1], [128; 4]);
+/// assert_eq!(out[3], [255; 4]);
+/// ```
+#[inline(always)]
+pub fn blend_over_rgba8_quad(src: [Vec4; 4], dst: [u32; 4]) -> [u32; 4] {
+    // `_mm_max_ps(x, 0)` and `_mm_min_ps(x, 1)`, which `Vec4::clamp` is on x86-64: the
+    // second operand unless the first compares greater (less), so NaN gives 0.
+    let clamp01 = |x: f32| {
+        let m = if x > 0.0 { x } else { 0.0 };
+        if m < 1.0 {
+            m
+        } else {
+            1.0
+        }
+    };
+    let s: [f32; 16] = bytemuck::cast(src);
+    let d: [u8; 16] = bytemuck::cast(dst);
+    let mut alpha = [0.0f32; 16];
+    for (i, a) in alpha.iter_mut().enumerate() {
+        *a = clamp01(s[i | 3]);
+    }
+    let mut out = [0u8; 16];
+    for i in 0..16 {
+        let v = clamp01(s[i]) * alpha[i] + unorm8_to_f32(d[i]) * (1.0 - alpha[i]);
+        // unorm8x4_quad: NaN and non-positive to 0, at most 1, times 255, rounded to nearest
+        // even (adding 2^23 leaves the rounded value in the low mantissa bits).
+        let c = if v > 0.0 {
+            if v < 1.0 {
+                v
+            } else {
+                1.0
+            }
+        } else {
+            0.0
+        };
+        out[i] = (c * 255.0 + 8_388_608.0).to_bits() as u8;
+    }
+    bytemuck::cast(out)
+}
+
 /// The sRGB electro-optical transfer function: encoded [0, 1] to linear.
 #[inline]
 pub fn srgb_to_linear(s: f32) -> f32 {
@@ -591,6 +648,46 @@ mod tests {
             for l in 0..4 {
                 let e = px[l].to_le_bytes().map(unorm8_to_f32);
                 assert_eq!(d[l].to_array(), e, "byte {b}, lane {l}");
+            }
+        }
+    }
+
+    #[test]
+    fn quad_alpha_blend_is_the_general_blend() {
+        use crate::merge::blend;
+        use crate::BlendState;
+        let mut vals: Vec<f32> = (0..=255).map(|b| b as f32 / 255.0).collect();
+        vals.extend((0..64).map(|b| (b as f32 * 4.0 + 0.5) / 255.0));
+        vals.extend([
+            -1.0,
+            -0.0,
+            1.5,
+            f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            1e-9,
+        ]);
+        let mut seed = 0x9E37_79B9u32;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 17;
+            seed ^= seed << 5;
+            seed
+        };
+        for (i, w) in vals.windows(5).enumerate() {
+            let src = [
+                Vec4::new(w[0], w[1], w[2], w[3]),
+                Vec4::new(w[4], w[3], w[2], w[1]),
+                Vec4::new(w[2], w[0], w[4], w[0]),
+                Vec4::new(w[1], w[4], w[0], w[2]),
+            ];
+            let dst = [next(), next(), next(), next()];
+            let got = blend_over_rgba8_quad(src, dst);
+            for l in 0..4 {
+                let s = src[l].clamp(Vec4::ZERO, Vec4::ONE);
+                let d = ColorFormat::Rgba8Unorm.decode(&dst[l].to_le_bytes());
+                let want = unorm8x4(blend(&BlendState::ALPHA, s, d, Vec4::ZERO));
+                assert_eq!(got[l].to_le_bytes(), want, "window {i}, lane {l}");
             }
         }
     }

@@ -473,6 +473,36 @@ impl TexelSource for Texture {
         let bpp = self.format.bytes_per_pixel();
         crate::map4(idx, |i| self.format.decode(&l.data[i * bpp..i * bpp + bpp]))
     }
+    #[inline(always)]
+    fn fetch_footprints(&self, level: u32, xs: [[u32; 4]; 2], ys: [[u32; 4]; 2]) -> [[Vec4; 4]; 4] {
+        let l = &self.levels[level as usize];
+        if self.format != ColorFormat::Rgba8Unorm {
+            let at = |k: usize| {
+                self.fetch_footprint(level, [xs[0][k], xs[1][k]], [ys[0][k], ys[1][k]], 0)
+            };
+            return [at(0), at(1), at(2), at(3)];
+        }
+        // fetch_footprint's RGBA8 path for the four footprints, with the level, its size and
+        // the format looked up once instead of per footprint (they were ~12 instructions of
+        // each footprint's ~40 in phong_tex's profile).
+        let w = l.width as usize;
+        let (texels, _) = l.data.as_chunks::<4>();
+        let texel = |i: usize| {
+            let p = texels[i];
+            Vec4::new(p[0] as f32, p[1] as f32, p[2] as f32, p[3] as f32) * (1.0 / 255.0)
+        };
+        let at = |k: usize| {
+            let (r0, r1) = (ys[0][k] as usize * w, ys[1][k] as usize * w);
+            let (x0, x1) = (xs[0][k] as usize, xs[1][k] as usize);
+            [
+                texel(r0 + x0),
+                texel(r0 + x1),
+                texel(r1 + x0),
+                texel(r1 + x1),
+            ]
+        };
+        [at(0), at(1), at(2), at(3)]
+    }
 }
 
 /// A render target read as a one-level texture (render to texture, no copy).
@@ -592,5 +622,32 @@ mod tests {
         assert_eq!(t.texel_fetch(0, -1, 0, 0), Vec4::ZERO);
         assert_eq!(t.texel_fetch(1, 0, 0, 0), Vec4::ZERO);
         assert_eq!(t.texel_fetch(0, 0, 0, 1), Vec4::ZERO);
+    }
+
+    #[test]
+    fn four_footprints_are_the_texels_one_by_one() {
+        for format in [ColorFormat::Rgba8Unorm, ColorFormat::R8Unorm] {
+            let n = 16 * 8 * format.bytes_per_pixel();
+            let texels = (0..n).map(|i| (i * 37 % 251) as u8).collect();
+            let mut t = Texture::new(16, 8, format, texels).unwrap();
+            t.generate_mipmaps();
+            for level in 0..t.levels() {
+                let (w, h) = t.level_size(level);
+                let col = |k: u32| (k * 5 + level) % w;
+                let row = |k: u32| (k * 3 + 1) % h;
+                let xs = [
+                    [0, 1, 2, 3].map(col),
+                    [0, 1, 2, 3].map(|k| (col(k) + 1) % w),
+                ];
+                let ys = [[0, 1, 2, 3].map(row), [3, 2, 1, 0].map(row)];
+                let got = t.fetch_footprints(level, xs, ys);
+                for k in 0..4 {
+                    let at = |x: u32, y: u32| t.fetch(level, x, y);
+                    let (x0, x1, y0, y1) = (xs[0][k], xs[1][k], ys[0][k], ys[1][k]);
+                    let want = [at(x0, y0), at(x1, y0), at(x0, y1), at(x1, y1)];
+                    assert_eq!(got[k], want, "{format:?}, level {level}, footprint {k}");
+                }
+            }
+        }
     }
 }

@@ -213,15 +213,13 @@ fn quads<FS: FragmentShader, const M: u8>(
     let step_x: [i64; 3] = std::array::from_fn(|i| e[i].a * SUBPIXEL);
     let step_y: [i64; 3] = std::array::from_fn(|i| e[i].b * SUBPIXEL);
     // What each lane adds to the quad's edge value, less the edge's smallest inside value:
-    // lane l is inside edge i where `ev[i] + off[l][i] >= 0` (`min` is 0 or 1 and edge values
+    // lane l is inside edge i where `ev[i] + off[i][l] >= 0` (`min` is 0 or 1 and edge values
     // stay far inside i64, so nothing overflows). The sign bits of the three sums, or-ed,
     // test all three edges at once, without a branch (4-lane adds, ors and one sign-bit
     // mask under AVX2).
-    let off: [[i64; 3]; 4] = std::array::from_fn(|l| {
-        std::array::from_fn(|i| {
-            let (sx, sy) = (step_x[i], step_y[i]);
-            [0, sx, sy, sx + sy][l] - e[i].min
-        })
+    let off: [[i64; 4]; 3] = std::array::from_fn(|i| {
+        let (sx, sy) = (step_x[i], step_y[i]);
+        [0, sx, sy, sx + sy].map(|o| o - e[i].min)
     });
     let qx_start = area[0] & !1;
     let mut qy = area[1] & !1;
@@ -235,11 +233,7 @@ fn quads<FS: FragmentShader, const M: u8>(
             let mask = if full && inner {
                 0xF
             } else {
-                let mut outside = 0u8;
-                for (l, o) in off.iter().enumerate() {
-                    let v = (ev[0] + o[0]) | (ev[1] + o[1]) | (ev[2] + o[2]);
-                    outside |= ((v < 0) as u8) << l;
-                }
+                let outside = outside_lanes(&ev, &off);
                 let covered = if full { 0xF } else { !outside & 0xF };
                 let cols =
                     ((qx >= x0) & (qx < x1)) as u8 | (((qx + 1 >= x0) & (qx + 1 < x1)) as u8) << 1;
@@ -255,6 +249,36 @@ fn quads<FS: FragmentShader, const M: u8>(
             qx += 2;
         }
         qy += 2;
+    }
+}
+
+/// The lanes of a quad outside some edge, bit l for lane l: lane l is outside edge i where
+/// `ev[i] + off[i][l] < 0` (see `quads`). On x86-64 two SSE2 halves of two lanes each (adds,
+/// ors and the sign bits), where the scalar form compiled to about 29 instructions.
+#[inline(always)]
+fn outside_lanes(ev: &[i64; 3], off: &[[i64; 4]; 3]) -> u8 {
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+    // SAFETY: SSE2 is enabled (the cfg above); each load reads two i64 inside `off[i]`
+    // (offsets 0 and 2 of four), unaligned loads allowed.
+    unsafe {
+        use std::arch::x86_64::*;
+        let sum = |i: usize, h: usize| {
+            let o = _mm_loadu_si128(off[i].as_ptr().add(2 * h).cast());
+            _mm_add_epi64(_mm_set1_epi64x(ev[i]), o)
+        };
+        let half = |h: usize| _mm_or_si128(_mm_or_si128(sum(0, h), sum(1, h)), sum(2, h));
+        let lo = _mm_movemask_pd(_mm_castsi128_pd(half(0)));
+        let hi = _mm_movemask_pd(_mm_castsi128_pd(half(1)));
+        (lo | hi << 2) as u8
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "sse2")))]
+    {
+        let mut outside = 0u8;
+        for l in 0..4 {
+            let v = (ev[0] + off[0][l]) | (ev[1] + off[1][l]) | (ev[2] + off[2][l]);
+            outside |= ((v < 0) as u8) << l;
+        }
+        outside
     }
 }
 

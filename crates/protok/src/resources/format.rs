@@ -610,21 +610,25 @@ mod tests {
         }
     }
 
+    /// Values outside the unorm range, signed zero, NaN, infinities and a denormal-sized
+    /// positive, for the conversion and blend tests.
+    const OUT_OF_RANGE: [f32; 7] = [
+        -1.0,
+        -0.0,
+        1.5,
+        f32::NAN,
+        f32::INFINITY,
+        f32::NEG_INFINITY,
+        1e-9,
+    ];
+
     #[test]
     fn quad_unorm_and_decode_equal_the_per_lane_rules() {
         // Every byte's exact value and the midpoints between bytes (ties round to even),
         // out-of-range values, NaN and infinities, in every lane and channel position.
         let mut vals: Vec<f32> = (0..=255).map(|b| b as f32 / 255.0).collect();
         vals.extend((0..255).map(|b| (b as f32 + 0.5) / 255.0));
-        vals.extend([
-            -1.0,
-            -0.0,
-            1.5,
-            f32::NAN,
-            f32::INFINITY,
-            f32::NEG_INFINITY,
-            1e-9,
-        ]);
+        vals.extend(OUT_OF_RANGE);
         for (i, w) in vals.windows(7).enumerate() {
             let c = [
                 Vec4::new(w[0], w[1], w[2], w[3]),
@@ -658,15 +662,7 @@ mod tests {
         use crate::BlendState;
         let mut vals: Vec<f32> = (0..=255).map(|b| b as f32 / 255.0).collect();
         vals.extend((0..64).map(|b| (b as f32 * 4.0 + 0.5) / 255.0));
-        vals.extend([
-            -1.0,
-            -0.0,
-            1.5,
-            f32::NAN,
-            f32::INFINITY,
-            f32::NEG_INFINITY,
-            1e-9,
-        ]);
+        vals.extend(OUT_OF_RANGE);
         let mut seed = 0x9E37_79B9u32;
         let mut next = move || {
             seed ^= seed << 13;

@@ -465,10 +465,7 @@ impl TexelSource for Texture {
             // whole texels: one bounds check per texel instead of a range's two and its
             // overflow check.
             let (texels, _) = l.data.as_chunks::<4>();
-            return crate::map4(idx, |i| {
-                let p = texels[i];
-                Vec4::new(p[0] as f32, p[1] as f32, p[2] as f32, p[3] as f32) * (1.0 / 255.0)
-            });
+            return crate::map4(idx, |i| rgba8_texel(texels, i));
         }
         let bpp = self.format.bytes_per_pixel();
         crate::map4(idx, |i| self.format.decode(&l.data[i * bpp..i * bpp + bpp]))
@@ -487,10 +484,7 @@ impl TexelSource for Texture {
         // each footprint's ~40 in phong_tex's profile).
         let w = l.width as usize;
         let (texels, _) = l.data.as_chunks::<4>();
-        let texel = |i: usize| {
-            let p = texels[i];
-            Vec4::new(p[0] as f32, p[1] as f32, p[2] as f32, p[3] as f32) * (1.0 / 255.0)
-        };
+        let texel = |i: usize| rgba8_texel(texels, i);
         let at = |k: usize| {
             let (r0, r1) = (ys[0][k] as usize * w, ys[1][k] as usize * w);
             let (x0, x1) = (xs[0][k] as usize, xs[1][k] as usize);
@@ -503,6 +497,13 @@ impl TexelSource for Texture {
         };
         [at(0), at(1), at(2), at(3)]
     }
+}
+
+/// Texel `i` of an RGBA8 level's texels, decoded (`x / 255` a channel).
+#[inline(always)]
+fn rgba8_texel(texels: &[[u8; 4]], i: usize) -> Vec4 {
+    let p = texels[i];
+    Vec4::new(p[0] as f32, p[1] as f32, p[2] as f32, p[3] as f32) * (1.0 / 255.0)
 }
 
 /// A render target read as a one-level texture (render to texture, no copy).

@@ -501,6 +501,8 @@ impl Sampler {
             [at[0].y, at[1].y, at[2].y, at[3].y],
         );
         // Loops, not `array::map` closures, so that the filtering inlines into the caller.
+        // The four colours stay one array of sixteen channels (lane l's at 4l..4l + 4) until
+        // the end: each step is then the same operation on every channel, which vectorises.
         let mut out = self.filter_quad(tex, level, uv, f);
         if let Some((d, t)) = next {
             let second = self.filter_quad(tex, d, uv, f);
@@ -508,7 +510,8 @@ impl Sampler {
                 *a = *a + (s - *a) * t;
             }
         }
-        out
+        let lane = |l: usize| Vec4::from_slice(&out[4 * l..4 * l + 4]);
+        [lane(0), lane(1), lane(2), lane(3)]
     }
 
     /// Nearest or bilinear filtering within level `level`, layer 0.
@@ -575,10 +578,11 @@ impl Sampler {
         }
     }
 
-    /// [`filter_2d`](Self::filter_2d) of layer 0 at four points: for bilinear filtering the
-    /// coordinate arithmetic (scale, half-texel offset, floor, fraction) runs lane-wise over
-    /// the four points, where it vectorises, then each point's taps are fetched and mixed.
-    /// The same operations per point as `filter_2d`.
+    /// [`filter_2d`](Self::filter_2d) of layer 0 at four points, lane l's colour in
+    /// channels 4l..4l + 4: for bilinear filtering the coordinate arithmetic (scale,
+    /// half-texel offset, floor, fraction) runs lane-wise over the four points, where it
+    /// vectorises, then each point's taps are fetched and mixed (RGBA8 taps decoded and
+    /// mixed sixteen channels at a time). The same operations per point as `filter_2d`.
     #[inline(always)]
     fn filter_quad(
         &self,
@@ -586,13 +590,13 @@ impl Sampler {
         level: u32,
         (us, vs): ([f32; 4], [f32; 4]),
         f: Filter,
-    ) -> [Vec4; 4] {
+    ) -> [f32; 16] {
         let mut out = [Vec4::ZERO; 4];
         if f != Filter::Linear {
             for (l, o) in out.iter_mut().enumerate() {
                 *o = self.filter_2d(tex, level, Vec2::new(us[l], vs[l]), 0, f);
             }
-            return out;
+            return channels(out);
         }
         let (w, h) = tex.level_size(level);
         let (wf, hf) = (w as f32, h as f32);
@@ -600,6 +604,9 @@ impl Sampler {
         let (j0, b) = floor_fract4(crate::map4(vs, |v| v * hf - 0.5));
         match (self.wrap_u.taps4(i0, w), self.wrap_v.taps4(j0, h)) {
             (Some(xs), Some(ys)) => {
+                if let Some(taps) = tex.fetch_footprints_rgba8(level, xs, ys) {
+                    return bilinear_mix_rgba8_quad(taps, a, b);
+                }
                 let taps = tex.fetch_footprints(level, xs, ys);
                 for (l, o) in out.iter_mut().enumerate() {
                     *o = bilinear_mix(taps[l], a[l], b[l]);
@@ -612,7 +619,7 @@ impl Sampler {
                 }
             }
         }
-        out
+        channels(out)
     }
 
     /// 3D filtering within one level: nearest slice, or the lerp of the two nearest slices.
@@ -904,6 +911,57 @@ fn bilinear_mix([t00, t10, t01, t11]: [Vec4; 4], a: f32, b: f32) -> Vec4 {
     let top = t00 + (t10 - t00) * a;
     let bottom = t01 + (t11 - t01) * a;
     top + (bottom - top) * b
+}
+
+/// Four colours as one array of sixteen channels, colour l at 4l..4l + 4.
+#[inline(always)]
+fn channels(c: [Vec4; 4]) -> [f32; 16] {
+    let mut out = [0.0; 16];
+    for (o, c) in out.chunks_exact_mut(4).zip(c) {
+        o.copy_from_slice(&c.to_array());
+    }
+    out
+}
+
+/// [`bilinear_mix`] of four footprints of RGBA8 texels (from
+/// [`TexelSource::fetch_footprints_rgba8`]: `taps[k]` holds tap k of footprints 0..4, four
+/// bytes each) with footprint l's fractions `a[l]`, `b[l]`: footprint l's colour in channels
+/// 4l..4l + 4. Each channel is decoded (`byte / 255`, as a fetch decodes it) and mixed by the
+/// same operations in the same order as `bilinear_mix`, so the colours are the same bits;
+/// written over the sixteen channels of a tap at once, the steps compile to vector
+/// operations on all four footprints (two 256-bit operations a step with AVX2) instead of
+/// one 128-bit operation per footprint, and the decode to a byte widening per eight channels.
+///
+/// ```
+/// # use protok::*; use protok::glam::Vec2;
+/// // Trilinear sampling of an RGBA8 texture, four points at once, is each point's own.
+/// let texels = (0..16 * 16 * 4).map(|i| (i * 37 % 251) as u8).collect();
+/// let mut tex = Texture::new(16, 16, ColorFormat::Rgba8Unorm, texels).unwrap();
+/// tex.generate_mipmaps();
+/// let at = [0.13, 0.4, 0.77, 0.52].map(|u| Vec2::new(u, 0.9 - u));
+/// let quad = Sampler::TRILINEAR.sample_level_quad(&tex, at, 1.3);
+/// for l in 0..4 {
+///     assert_eq!(quad[l], Sampler::TRILINEAR.sample_level(&tex, at[l], 1.3));
+/// }
+/// ```
+#[inline(always)]
+fn bilinear_mix_rgba8_quad(taps: [[u8; 16]; 4], a: [f32; 4], b: [f32; 4]) -> [f32; 16] {
+    let decode = |k: usize| {
+        let mut t = [0.0f32; 16];
+        for (t, &byte) in t.iter_mut().zip(&taps[k]) {
+            *t = byte as f32 * (1.0 / 255.0);
+        }
+        t
+    };
+    let (t00, t10, t01, t11) = (decode(0), decode(1), decode(2), decode(3));
+    let mut out = [0.0f32; 16];
+    for i in 0..16 {
+        let (a, b) = (a[i / 4], b[i / 4]);
+        let top = t00[i] + (t10[i] - t00[i]) * a;
+        let bottom = t01[i] + (t11[i] - t01[i]) * a;
+        out[i] = top + (bottom - top) * b;
+    }
+    out
 }
 
 /// `floor` to i32: the conversion saturates (NaN maps to 0), and the step down below

@@ -70,6 +70,22 @@ pub trait TexelSource: Sync {
             |l: usize| self.fetch_footprint(level, [xs[0][l], xs[1][l]], [ys[0][l], ys[1][l]], 0);
         [at(0), at(1), at(2), at(3)]
     }
+    /// The stored bytes of four footprints' texels, by tap, where the source holds RGBA8
+    /// UNORM texels: `out[k]` is tap k (in [`fetch_footprint`](Self::fetch_footprint)'s
+    /// order) of footprints 0..4 side by side, four bytes (R, G, B, A) each; the footprints
+    /// are as in [`fetch_footprints`](Self::fetch_footprints). Each byte decodes to
+    /// `byte / 255`, as [`fetch`](Self::fetch) decodes it, which lets the sampler decode and
+    /// filter the sixteen channels of a tap together. `None` (the default) for every other
+    /// format.
+    #[inline(always)]
+    fn fetch_footprints_rgba8(
+        &self,
+        _level: u32,
+        _xs: [[u32; 4]; 2],
+        _ys: [[u32; 4]; 2],
+    ) -> Option<[[u8; 16]; 4]> {
+        None
+    }
     /// The first channel (red, or depth) of the texels of four footprints, by tap: `out[k][l]`
     /// is texel k (in [`fetch_footprint`](Self::fetch_footprint)'s order) of footprint l,
     /// with footprints as in [`fetch_footprints`](Self::fetch_footprints). Depth comparisons
@@ -472,30 +488,42 @@ impl TexelSource for Texture {
     }
     #[inline(always)]
     fn fetch_footprints(&self, level: u32, xs: [[u32; 4]; 2], ys: [[u32; 4]; 2]) -> [[Vec4; 4]; 4] {
-        let l = &self.levels[level as usize];
-        if self.format != ColorFormat::Rgba8Unorm {
+        let Some(raw) = self.fetch_footprints_rgba8(level, xs, ys) else {
             let at = |k: usize| {
                 self.fetch_footprint(level, [xs[0][k], xs[1][k]], [ys[0][k], ys[1][k]], 0)
             };
             return [at(0), at(1), at(2), at(3)];
+        };
+        // Footprint k's four taps, decoded from the bytes of each tap.
+        let texel = |tap: usize, k: usize| rgba8_texel(raw[tap].as_chunks::<4>().0, k);
+        let at = |k: usize| [texel(0, k), texel(1, k), texel(2, k), texel(3, k)];
+        [at(0), at(1), at(2), at(3)]
+    }
+    #[inline(always)]
+    fn fetch_footprints_rgba8(
+        &self,
+        level: u32,
+        xs: [[u32; 4]; 2],
+        ys: [[u32; 4]; 2],
+    ) -> Option<[[u8; 16]; 4]> {
+        if self.format != ColorFormat::Rgba8Unorm {
+            return None;
         }
-        // fetch_footprint's RGBA8 path for the four footprints, with the level, its size and
-        // the format looked up once instead of per footprint (they were ~12 instructions of
-        // each footprint's ~40 in phong_tex's profile).
+        // The level, its width and the format looked up once for the four footprints
+        // instead of per footprint (~12 of each footprint's ~40 instructions in phong_tex's
+        // profile, when footprints were fetched one by one).
+        let l = &self.levels[level as usize];
         let w = l.width as usize;
         let (texels, _) = l.data.as_chunks::<4>();
-        let texel = |i: usize| rgba8_texel(texels, i);
-        let at = |k: usize| {
-            let (r0, r1) = (ys[0][k] as usize * w, ys[1][k] as usize * w);
-            let (x0, x1) = (xs[0][k] as usize, xs[1][k] as usize);
-            [
-                texel(r0 + x0),
-                texel(r0 + x1),
-                texel(r1 + x0),
-                texel(r1 + x1),
-            ]
-        };
-        [at(0), at(1), at(2), at(3)]
+        let mut out = [[0u8; 16]; 4];
+        for f in 0..4 {
+            let (r0, r1) = (ys[0][f] as usize * w, ys[1][f] as usize * w);
+            let (x0, x1) = (xs[0][f] as usize, xs[1][f] as usize);
+            for (tap, i) in out.iter_mut().zip([r0 + x0, r0 + x1, r1 + x0, r1 + x1]) {
+                tap[4 * f..4 * f + 4].copy_from_slice(&texels[i]);
+            }
+        }
+        Some(out)
     }
 }
 
@@ -647,6 +675,24 @@ mod tests {
                     let (x0, x1, y0, y1) = (xs[0][k], xs[1][k], ys[0][k], ys[1][k]);
                     let want = [at(x0, y0), at(x1, y0), at(x0, y1), at(x1, y1)];
                     assert_eq!(got[k], want, "{format:?}, level {level}, footprint {k}");
+                }
+                // The raw bytes: RGBA8 only, decoding to the same texels.
+                let raw = t.fetch_footprints_rgba8(level, xs, ys);
+                let Some(raw) = raw else {
+                    assert_ne!(format, ColorFormat::Rgba8Unorm);
+                    continue;
+                };
+                assert_eq!(format, ColorFormat::Rgba8Unorm);
+                for (tap, bytes) in raw.iter().enumerate() {
+                    for k in 0..4 {
+                        let b = &bytes[4 * k..4 * k + 4];
+                        let decoded = Vec4::new(b[0] as f32, b[1] as f32, b[2] as f32, b[3] as f32)
+                            * (1.0 / 255.0);
+                        assert_eq!(
+                            decoded, got[k][tap],
+                            "level {level}, footprint {k}, tap {tap}"
+                        );
+                    }
                 }
             }
         }

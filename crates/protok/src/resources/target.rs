@@ -561,6 +561,8 @@ impl DepthStencilTarget {
     pub fn depth_footprints(&self, xs: [[u32; 4]; 2], ys: [[u32; 4]; 2]) -> [[f32; 4]; 4] {
         let keys = if let Some(k) = self.pending_depth {
             [[k; 4]; 4]
+        } else if let Some(keys) = self.footprints_keys_u32(xs, ys) {
+            keys
         } else {
             let mut keys = [[0u32; 4]; 4];
             for l in 0..4 {
@@ -578,6 +580,60 @@ impl DepthStencilTarget {
             f.dequantize4(keys[2]),
             f.dequantize4(keys[3]),
         ]
+    }
+
+    /// [`footprint_keys`](Self::footprint_keys) of four footprints, by tap (`out[k][l]`: tap
+    /// k of footprint l), with the addresses computed in `u32` lanes, each step one operation
+    /// on the four footprints (a vector operation in the AVX2 copy of the back end, where the
+    /// scalar form took about 20 instructions a footprint), and one bounds check for the
+    /// sixteen loads instead of one a load. `None` where the depth plane has more than
+    /// `u32::MAX` entries (a `u32` address could wrap), which the scalar form serves.
+    #[inline(always)]
+    fn footprints_keys_u32(&self, xs: [[u32; 4]; 2], ys: [[u32; 4]; 2]) -> Option<[[u32; 4]; 4]> {
+        let len = self.depth.len();
+        if len > u32::MAX as usize {
+            return None;
+        }
+        let (w, h) = (self.width(), self.height());
+        // TileGrid::col_offset and row_offset of the clamped coordinates: each is below
+        // the plane's length (the tiles cover every pixel), so neither wraps in u32.
+        let stride = self.grid.tiles_x.wrapping_mul(TILE_PIXELS as u32);
+        let col = |x: [u32; 4]| {
+            crate::map4(x, |x| {
+                let x = x.min(w - 1);
+                ((x >> TILE_SHIFT) << (2 * TILE_SHIFT)) | (x & (TILE_SIZE - 1))
+            })
+        };
+        let row = |y: [u32; 4]| {
+            crate::map4(y, |y| {
+                let y = y.min(h - 1);
+                (y >> TILE_SHIFT)
+                    .wrapping_mul(stride)
+                    .wrapping_add((y & (TILE_SIZE - 1)) << TILE_SHIFT)
+            })
+        };
+        let (c0, c1) = (col(xs[0]), col(xs[1]));
+        let (r0, r1) = (row(ys[0]), row(ys[1]));
+        let add = |r: [u32; 4], c: [u32; 4]| {
+            [
+                r[0].wrapping_add(c[0]),
+                r[1].wrapping_add(c[1]),
+                r[2].wrapping_add(c[2]),
+                r[3].wrapping_add(c[3]),
+            ]
+        };
+        let idx = [add(r0, c0), add(r0, c1), add(r1, c0), add(r1, c1)];
+        let max = idx.iter().flatten().fold(0, |m, &i| m.max(i));
+        if max as usize >= len {
+            // Not reached: the clamped coordinates address the plane.
+            return None;
+        }
+        let load = |tap: [u32; 4]| {
+            // SAFETY: every index is at most `max`, which is below `self.depth.len()` (checked
+            // above).
+            crate::map4(tap, |i| unsafe { *self.depth.get_unchecked(i as usize) })
+        };
+        Some([load(idx[0]), load(idx[1]), load(idx[2]), load(idx[3])])
     }
 
     /// The stored keys of a footprint (in [`depth_footprint`](Self::depth_footprint)'s

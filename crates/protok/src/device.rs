@@ -17,7 +17,7 @@ use crate::raster::{
 };
 use crate::resources::target::{ColorTarget, DepthStencilTarget, TileGrid, TILE_PIXELS};
 use crate::reuse::{capacity_bytes, BufferCache};
-use crate::setup::{bin, RasterPrim, SetupState, WindowVertex};
+use crate::setup::{bin, triangle_area, RasterPrim, SetupState, WindowVertex};
 use crate::shader::{FragmentShader, VertexOutput, VertexShader};
 use crate::stream::{StreamOutput, StreamStats};
 use crate::varyings::Varyings;
@@ -930,54 +930,58 @@ impl<S> FrontCtx<'_, S> {
         let mut win: Vec<WindowVertex<S::Out>> = Vec::new();
         let mut scratch = S::Scratch::default();
         let per = kind_vertices(kind);
-        for p in range {
-            src.each(p, &mut scratch, |v, prim_id| {
-                if capture {
-                    captured.extend(v[..per].iter().map(|c| to_output(c)));
-                }
-                let Some((grid, setup)) = setup else { return };
-                let first = prims.len();
-                match kind {
-                    PrimitiveKind::Triangle => {
-                        let [a, b, c] = v;
-                        if a.outcode | b.outcode | c.outcode == 0 {
-                            // Trivially inside every plane: no clipping, and the window
-                            // vertices in a fixed array (written out: through `array::map`
-                            // the three conversions were an out-of-line closure call each,
-                            // ~20% of tris). The vertices have their window positions
-                            // already (`ClipVertex::win`: each mesh vertex is shared by about
-                            // six triangles; the divide and transform per triangle vertex were
-                            // ~35% of this loop in the shadow workload's profile).
-                            let at = |v: &ClipVertex<S::Out, D>| WindowVertex::at(v.win, v.var);
-                            let w = [at(a), at(b), at(c)];
-                            setup.polygon(&w, prim_id, &mut prims);
-                        } else {
-                            planes.clip_triangle([a, b, c], &mut poly);
-                            win.clear();
-                            win.extend(poly.iter().map(|c| setup.to_window(c)));
-                            if win.len() >= 3 {
-                                setup.polygon(&win, prim_id, &mut prims);
-                            }
-                        }
-                    }
-                    PrimitiveKind::Line => {
-                        if let Some((a, b)) = planes.clip_line(v[0], v[1]) {
-                            let (wa, wb) = (setup.to_window(&a), setup.to_window(&b));
-                            setup.line(&wa, &wb, true, prim_id, &mut prims);
-                        }
-                    }
-                    PrimitiveKind::Point => {
-                        if planes.keeps_point(v[0]) {
-                            let w = setup.to_window(v[0]);
-                            setup.point(&w, true, prim_id, &mut prims);
+        src.each_in(range, &mut scratch, |v, prim_id| {
+            if capture {
+                captured.extend(v[..per].iter().map(|c| to_output(c)));
+            }
+            let Some((grid, setup)) = setup else { return };
+            let first = prims.len();
+            match kind {
+                PrimitiveKind::Triangle => {
+                    let [a, b, c] = v;
+                    if a.outcode | b.outcode | c.outcode == 0 {
+                        // Trivially inside every plane: no clipping, and the window
+                        // vertices in a fixed array (written out: through `array::map`
+                        // the three conversions were an out-of-line closure call each,
+                        // ~20% of tris). The vertices have their window positions
+                        // already (`ClipVertex::win`: each mesh vertex is shared by about
+                        // six triangles; the divide and transform per triangle vertex were
+                        // ~35% of this loop in the shadow workload's profile).
+                        // Facing and culling first, from the window positions: a
+                        // culled triangle (half of a closed mesh's) copies no varyings.
+                        let area = triangle_area(a.win, b.win, c.win);
+                        let Some(front) = setup.drawn_facing(area) else {
+                            return;
+                        };
+                        let at = |v: &ClipVertex<S::Out, D>| WindowVertex::at(v.win, v.var);
+                        let w = [at(a), at(b), at(c)];
+                        setup.polygon_facing(&w, front, prim_id, &mut prims);
+                    } else {
+                        planes.clip_triangle([a, b, c], &mut poly);
+                        win.clear();
+                        win.extend(poly.iter().map(|c| setup.to_window(c)));
+                        if win.len() >= 3 {
+                            setup.polygon(&win, prim_id, &mut prims);
                         }
                     }
                 }
-                for (i, p) in prims.iter().enumerate().skip(first) {
-                    bin(p, i as u32, grid, &mut pairs);
+                PrimitiveKind::Line => {
+                    if let Some((a, b)) = planes.clip_line(v[0], v[1]) {
+                        let (wa, wb) = (setup.to_window(&a), setup.to_window(&b));
+                        setup.line(&wa, &wb, true, prim_id, &mut prims);
+                    }
                 }
-            });
-        }
+                PrimitiveKind::Point => {
+                    if planes.keeps_point(v[0]) {
+                        let w = setup.to_window(v[0]);
+                        setup.point(&w, true, prim_id, &mut prims);
+                    }
+                }
+            }
+            for (i, p) in prims.iter().enumerate().skip(first) {
+                bin(p, i as u32, grid, &mut pairs);
+            }
+        });
         FrontOut {
             chunk: setup.map(|(grid, _)| Chunk::new(prims, &pairs, grid.tile_count())),
             captured,
@@ -1116,6 +1120,16 @@ trait PrimSource<const D: usize>: Sync {
     fn each<F>(&self, p: usize, scratch: &mut Self::Scratch, f: F)
     where
         F: FnMut([&ClipVertex<Self::Out, D>; 3], u32);
+    /// [`each`](Self::each) for every input primitive of `range`, in order.
+    #[inline]
+    fn each_in<F>(&self, range: std::ops::Range<usize>, scratch: &mut Self::Scratch, mut f: F)
+    where
+        F: FnMut([&ClipVertex<Self::Out, D>; 3], u32),
+    {
+        for p in range {
+            self.each(p, scratch, &mut f);
+        }
+    }
     /// The chunk's counters.
     fn counters(scratch: &Self::Scratch) -> GeometryCounters;
 }
@@ -1163,6 +1177,30 @@ impl<V: Varyings, const D: usize> PrimSource<D> for AssembledPrims<'_, V, D> {
                 [inst * self.ctx.span + (ids[m[j.min(m.len() - 1)]] - asm.min_id) as usize]
         };
         f([v(0), v(1), v(2)], k as u32);
+    }
+    /// The instance and primitive of `range.start` by one division, then counted on: a
+    /// division and a remainder per primitive were ~1% of the shadow workload.
+    #[inline]
+    fn each_in<F>(&self, range: std::ops::Range<usize>, _: &mut (), mut f: F)
+    where
+        F: FnMut([&ClipVertex<V, D>; 3], u32),
+    {
+        if range.is_empty() {
+            return;
+        }
+        let (asm, m) = (self.ctx.asm, self.mains);
+        let last = m.len() - 1;
+        let (mut inst, mut k) = (range.start / self.nprims, range.start % self.nprims);
+        for _ in range {
+            let ids = &asm.ids[k * asm.stride..(k + 1) * asm.stride];
+            let base = inst * self.ctx.span;
+            let v = |j: usize| &self.ctx.shaded[base + (ids[m[j.min(last)]] - asm.min_id) as usize];
+            f([v(0), v(1), v(2)], k as u32);
+            k += 1;
+            if k == self.nprims {
+                (inst, k) = (inst + 1, 0);
+            }
+        }
     }
     fn counters(_: &()) -> GeometryCounters {
         GeometryCounters::default()

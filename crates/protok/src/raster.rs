@@ -541,14 +541,7 @@ fn shade_block<FS: FragmentShader, const M: u8>(
             }
         }
     }
-    let prep_of = |q: usize| {
-        let (l_b, l_c) = (lanes(&lb, q), lanes(&lc, q));
-        QuadPrep {
-            lin: std::array::from_fn(|l| (l_b[l], l_c[l])),
-            depth: lanes(&depth, q),
-            keys: lanes(&keys, q),
-        }
-    };
+    let prep_of = |q: usize| quad_prep(&lb, &lc, &depth, &keys, q);
     if tested_merge::<FS, M>(be) && M & FAST_RGBA8 != 0 {
         // The quads are shaded and their colours packed first; the merge then runs once for
         // the block.
@@ -607,6 +600,25 @@ fn shade_block<FS: FragmentShader, const M: u8>(
         }
     }
     stats_out.add(stats);
+}
+
+/// Quad `q`'s barycentrics, depths and keys from a block's quad-major arrays. A function
+/// that is always inlined, rather than a closure in `shade_block`: the compiler once left
+/// that closure out of line in one build.
+#[inline(always)]
+fn quad_prep(
+    lb: &[f32; BLOCK_PIXELS],
+    lc: &[f32; BLOCK_PIXELS],
+    depth: &[f32; BLOCK_PIXELS],
+    keys: &[u32; BLOCK_PIXELS],
+    q: usize,
+) -> QuadPrep {
+    let (l_b, l_c) = (lanes(lb, q), lanes(lc, q));
+    QuadPrep {
+        lin: std::array::from_fn(|l| (l_b[l], l_c[l])),
+        depth: lanes(depth, q),
+        keys: lanes(keys, q),
+    }
 }
 
 /// The four lanes of quad `q` from a block's quad-major array.

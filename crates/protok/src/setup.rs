@@ -63,6 +63,25 @@ impl<V> WindowVertex<V> {
     }
 }
 
+/// One term `p.x*q.y - q.x*p.y` of the shoelace sum (twice the signed area) over the edge
+/// from `p` to `q`, in f64: the products of f32 values are exact there.
+#[inline(always)]
+fn shoelace_term(p: (f32, f32), q: (f32, f32)) -> f64 {
+    p.0 as f64 * q.1 as f64 - q.0 as f64 * p.1 as f64
+}
+
+/// Twice the signed area of the triangle at window positions `a`, `b`, `c` (x, y of each):
+/// the same sum, in the same order, as [`SetupState::polygon`]'s over three vertices, so
+/// the same facing decision.
+#[inline(always)]
+pub(crate) fn triangle_area(a: Vec4, b: Vec4, c: Vec4) -> f64 {
+    let mut area = 0.0f64;
+    for (p, q) in [(a, b), (b, c), (c, a)] {
+        area += shoelace_term((p.x, p.y), (q.x, q.y));
+    }
+    area
+}
+
 /// An edge function `E(X, Y) = a*X + b*Y + c` over sub-pixel coordinates; a sample is inside
 /// when `E >= min` (`min` is 0 on top and left edges, 1 elsewhere: the top-left rule).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -264,10 +283,20 @@ impl SetupState {
         let mut area = 0.0f64;
         for (i, p) in poly.iter().enumerate() {
             let q = poly.get(i + 1).unwrap_or(&poly[0]);
-            area += p.x as f64 * q.y as f64 - q.x as f64 * p.y as f64;
+            area += shoelace_term((p.x, p.y), (q.x, q.y));
         }
+        if let Some(front) = self.drawn_facing(area) {
+            self.polygon_facing(poly, front, prim_id, out);
+        }
+    }
+
+    /// The facing of a polygon of twice the signed area `area` (the shoelace sum of
+    /// [`polygon`](Self::polygon) over window positions): `Some(front)` when it is drawn,
+    /// `None` when it has no area, a non-finite one, or its facing is culled.
+    #[inline(always)]
+    pub(crate) fn drawn_facing(&self, area: f64) -> Option<bool> {
         if area == 0.0 || !area.is_finite() {
-            return;
+            return None;
         }
         // y grows downward: a positive shoelace area is clockwise on screen.
         let ccw_on_screen = area < 0.0;
@@ -278,9 +307,19 @@ impl SetupState {
             CullMode::Back => !front,
             CullMode::FrontAndBack => true,
         };
-        if culled {
-            return;
-        }
+        (!culled).then_some(front)
+    }
+
+    /// [`polygon`](Self::polygon) after its orientation test: sets up the polygon with
+    /// facing `front` (from [`drawn_facing`](Self::drawn_facing)) by the polygon mode.
+    #[inline(always)]
+    pub(crate) fn polygon_facing<V: Varyings>(
+        &self,
+        poly: &[WindowVertex<V>],
+        front: bool,
+        prim_id: u32,
+        out: &mut Vec<RasterPrim<V>>,
+    ) {
         match self.polygon_mode {
             PolygonMode::Fill => {
                 for i in 1..poly.len() - 1 {

@@ -33,25 +33,27 @@ pub(crate) fn shade_vertices<VS: VertexShader, const D: usize>(
         .enumerate()
         .map(|(c, chunk)| {
             let mut n = 0u64;
-            for (k, slot) in chunk.iter_mut().enumerate() {
-                let flat = c * CHUNK + k;
-                let inst = (flat / span) as u32;
-                let local = flat % span;
-                if let Some(u) = used {
-                    if !u[local] {
-                        continue;
-                    }
+            // The instance and vertex of the chunk's first slot by one division, then
+            // counted on (no division per vertex).
+            let (mut inst, mut local) = ((c * CHUNK / span) as u32, c * CHUNK % span);
+            for slot in chunk.iter_mut() {
+                let shade = used.is_none_or(|u| u[local]);
+                if shade {
+                    let id = min_id + local as u32;
+                    let o = vs.shade(
+                        &vertices[id as usize],
+                        VertexIds {
+                            vertex: id,
+                            instance: first_instance.wrapping_add(inst),
+                        },
+                    );
+                    *slot = ClipVertex::of_output(o, planes, setup);
+                    n += 1;
                 }
-                let id = min_id + local as u32;
-                let o = vs.shade(
-                    &vertices[id as usize],
-                    VertexIds {
-                        vertex: id,
-                        instance: first_instance.wrapping_add(inst),
-                    },
-                );
-                *slot = ClipVertex::of_output(o, planes, setup);
-                n += 1;
+                local += 1;
+                if local == span {
+                    (inst, local) = (inst + 1, 0);
+                }
             }
             n
         })

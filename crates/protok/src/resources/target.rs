@@ -623,7 +623,13 @@ impl DepthStencilTarget {
             ]
         };
         let idx = [add(r0, c0), add(r0, c1), add(r1, c0), add(r1, c1)];
-        let max = idx.iter().flatten().fold(0, |m, &i| m.max(i));
+        // Lane-wise maxima, then across the lanes, written out: as an iterator fold the
+        // compiler sometimes left it an out-of-line scalar loop (38M instructions in two
+        // shadow frames, after an unrelated change elsewhere moved its inlining).
+        let lanes = crate::map4([0, 1, 2, 3], |l| {
+            idx[0][l].max(idx[1][l]).max(idx[2][l].max(idx[3][l]))
+        });
+        let max = lanes[0].max(lanes[1]).max(lanes[2].max(lanes[3]));
         if max as usize >= len {
             // Not reached: the clamped coordinates address the plane.
             return None;

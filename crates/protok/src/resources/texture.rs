@@ -513,9 +513,19 @@ impl TexelSource for Texture {
         // instead of per footprint (~12 of each footprint's ~40 instructions in phong_tex's
         // profile, when footprints were fetched one by one).
         let l = &self.levels[level as usize];
-        let w = l.width as usize;
         let (texels, _) = l.data.as_chunks::<4>();
         let mut out = [[0u8; 16]; 4];
+        if let Some(idx) = footprint_indices_u32(l.width, l.height, texels.len(), xs, ys) {
+            for (tap, idx) in out.iter_mut().zip(idx) {
+                for (f, i) in idx.into_iter().enumerate() {
+                    // SAFETY: `footprint_indices_u32` returns indices below `texels.len()`.
+                    let t = unsafe { texels.get_unchecked(i as usize) };
+                    tap[4 * f..4 * f + 4].copy_from_slice(t);
+                }
+            }
+            return Some(out);
+        }
+        let w = l.width as usize;
         for f in 0..4 {
             let (r0, r1) = (ys[0][f] as usize * w, ys[1][f] as usize * w);
             let (x0, x1) = (xs[0][f] as usize, xs[1][f] as usize);
@@ -525,6 +535,39 @@ impl TexelSource for Texture {
         }
         Some(out)
     }
+}
+
+/// The texel indices `y * width + x` of four footprints in a `width` x `height` level of
+/// `len` texels, by tap (`out[k][l]`: tap k, in [`TexelSource::fetch_footprint`]'s order, of
+/// footprint l, whose columns are `xs[0][l]`, `xs[1][l]` and rows `ys[0][l]`, `ys[1][l]`),
+/// computed in `u32` lanes (one vector operation a step in the AVX2 copy of the back end,
+/// where the `usize` form took a multiplication and a bounds check per tap). `None` unless
+/// every coordinate is inside the level and every index below `len`: the caller then serves
+/// the footprints one by one, with their bounds checks.
+#[inline(always)]
+fn footprint_indices_u32(
+    width: u32,
+    height: u32,
+    len: usize,
+    xs: [[u32; 4]; 2],
+    ys: [[u32; 4]; 2],
+) -> Option<[[u32; 4]; 4]> {
+    // With x < width and y < height, y * width + x < width * height, which fits in u32 when
+    // the level does.
+    let fits = width as u64 * height as u64 <= len.min(u32::MAX as usize) as u64;
+    let inside = |c: [[u32; 4]; 2], n: u32| c.iter().flatten().fold(true, |all, &v| all & (v < n));
+    if !(fits && inside(xs, width) && inside(ys, height)) {
+        return None;
+    }
+    let row = |y: [u32; 4]| crate::map4(y, |y| y * width);
+    let (r0, r1) = (row(ys[0]), row(ys[1]));
+    let add = |r: [u32; 4], x: [u32; 4]| [r[0] + x[0], r[1] + x[1], r[2] + x[2], r[3] + x[3]];
+    Some([
+        add(r0, xs[0]),
+        add(r0, xs[1]),
+        add(r1, xs[0]),
+        add(r1, xs[1]),
+    ])
 }
 
 /// Texel `i` of an RGBA8 level's texels, decoded (`x / 255` a channel).
@@ -577,6 +620,32 @@ impl TexelSource for DepthStencilTarget {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn footprint_indices_are_row_major_inside_the_level_only() {
+        let (xs, ys) = ([[0, 3, 6, 2], [1, 4, 6, 3]], [[0, 2, 4, 1], [1, 3, 4, 2]]);
+        let idx = footprint_indices_u32(7, 5, 35, xs, ys).unwrap();
+        for l in 0..4 {
+            let at = |x: u32, y: u32| y * 7 + x;
+            let want = [
+                at(xs[0][l], ys[0][l]),
+                at(xs[1][l], ys[0][l]),
+                at(xs[0][l], ys[1][l]),
+                at(xs[1][l], ys[1][l]),
+            ];
+            assert_eq!(
+                [idx[0][l], idx[1][l], idx[2][l], idx[3][l]],
+                want,
+                "footprint {l}"
+            );
+        }
+        // A column or row at the level's size, a level shorter than its size says, and a
+        // level whose indices do not fit in u32: the caller's checked path serves them.
+        assert!(footprint_indices_u32(7, 5, 35, [[0, 7, 0, 0], [1; 4]], ys).is_none());
+        assert!(footprint_indices_u32(7, 5, 35, xs, [[0; 4], [1, 1, 5, 1]]).is_none());
+        assert!(footprint_indices_u32(7, 5, 34, xs, ys).is_none());
+        assert!(footprint_indices_u32(1 << 16, 1 << 16, usize::MAX, xs, ys).is_none());
+    }
 
     #[test]
     fn chain_sizes_for_odd_and_non_square_sizes() {

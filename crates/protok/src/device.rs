@@ -1116,20 +1116,10 @@ trait PrimSource<const D: usize>: Sync {
     /// Their kind.
     fn kind(&self) -> PrimitiveKind;
     /// Calls `f` with the vertices (the first 1, 2 or 3 used) and primitive id of every
-    /// primitive that input primitive `p` (instance-major) becomes, in order.
-    fn each<F>(&self, p: usize, scratch: &mut Self::Scratch, f: F)
+    /// primitive that the input primitives `range` (instance-major) become, in order.
+    fn each_in<F>(&self, range: std::ops::Range<usize>, scratch: &mut Self::Scratch, f: F)
     where
         F: FnMut([&ClipVertex<Self::Out, D>; 3], u32);
-    /// [`each`](Self::each) for every input primitive of `range`, in order.
-    #[inline]
-    fn each_in<F>(&self, range: std::ops::Range<usize>, scratch: &mut Self::Scratch, mut f: F)
-    where
-        F: FnMut([&ClipVertex<Self::Out, D>; 3], u32),
-    {
-        for p in range {
-            self.each(p, scratch, &mut f);
-        }
-    }
     /// The chunk's counters.
     fn counters(scratch: &Self::Scratch) -> GeometryCounters;
 }
@@ -1164,42 +1154,22 @@ impl<V: Varyings, const D: usize> PrimSource<D> for AssembledPrims<'_, V, D> {
     fn kind(&self) -> PrimitiveKind {
         self.ctx.topology.primitive()
     }
-    #[inline]
-    fn each<F>(&self, p: usize, _: &mut (), mut f: F)
-    where
-        F: FnMut([&ClipVertex<V, D>; 3], u32),
-    {
-        let (asm, inst, k) = (self.ctx.asm, p / self.nprims, p % self.nprims);
-        let ids = &asm.ids[k * asm.stride..(k + 1) * asm.stride];
-        let m = self.mains;
-        let v = |j: usize| {
-            &self.ctx.shaded
-                [inst * self.ctx.span + (ids[m[j.min(m.len() - 1)]] - asm.min_id) as usize]
-        };
-        f([v(0), v(1), v(2)], k as u32);
-    }
-    /// The instance and primitive of `range.start` by one division, then counted on: a
-    /// division and a remainder per primitive were ~1% of the shadow workload.
+    /// The instance and primitive of `range.start` by one division, then counted on
+    /// ([`crate::instance_major`]): a division and a remainder per primitive were ~1% of
+    /// the shadow workload.
     #[inline]
     fn each_in<F>(&self, range: std::ops::Range<usize>, _: &mut (), mut f: F)
     where
         F: FnMut([&ClipVertex<V, D>; 3], u32),
     {
-        if range.is_empty() {
-            return;
-        }
         let (asm, m) = (self.ctx.asm, self.mains);
-        let last = m.len() - 1;
-        let (mut inst, mut k) = (range.start / self.nprims, range.start % self.nprims);
-        for _ in range {
+        for (inst, k) in crate::instance_major(range.start, self.nprims).take(range.len()) {
             let ids = &asm.ids[k * asm.stride..(k + 1) * asm.stride];
-            let base = inst * self.ctx.span;
-            let v = |j: usize| &self.ctx.shaded[base + (ids[m[j.min(last)]] - asm.min_id) as usize];
+            let v = |j: usize| {
+                &self.ctx.shaded
+                    [inst * self.ctx.span + (ids[m[j.min(m.len() - 1)]] - asm.min_id) as usize]
+            };
             f([v(0), v(1), v(2)], k as u32);
-            k += 1;
-            if k == self.nprims {
-                (inst, k) = (inst + 1, 0);
-            }
         }
     }
     fn counters(_: &()) -> GeometryCounters {
@@ -1265,47 +1235,49 @@ impl<GS: GeometryShader, const D: usize> PrimSource<D> for GeometryPrims<'_, GS,
     fn kind(&self) -> PrimitiveKind {
         self.gs.output().primitive()
     }
-    fn each<F>(&self, p: usize, s: &mut Self::Scratch, mut f: F)
+    fn each_in<F>(&self, range: std::ops::Range<usize>, s: &mut Self::Scratch, mut f: F)
     where
         F: FnMut([&ClipVertex<GS::Out, D>; 3], u32),
     {
-        let (asm, inst, k) = (self.ctx.asm, p / self.nprims, p % self.nprims);
-        let ids = &asm.ids[k * asm.stride..(k + 1) * asm.stride];
-        s.input.clear();
-        s.input.extend(ids.iter().map(|&id| {
-            to_output(&self.ctx.shaded[inst * self.ctx.span + (id - asm.min_id) as usize])
-        }));
-        let output = self.gs.output();
-        let per = kind_vertices(output.primitive());
-        for invocation in 0..self.gs.invocations().max(1) {
-            s.emitted.clear();
-            s.strips.clear();
-            let input = GeometryInput::new(
-                &s.input,
-                self.ctx.topology,
-                k as u32,
-                invocation,
-                self.ctx.first_instance.wrapping_add(inst as u32),
-            );
-            let mut out =
-                GeometryEmitter::new(&mut s.emitted, &mut s.strips, self.gs.max_vertices());
-            self.gs.shade(&input, &mut out);
-            out.end_primitive();
-            s.counters.invocations += 1;
-            s.counters.dropped += out.dropped();
-            s.list.clear();
-            strips_to_list(output, &s.strips, &mut s.list);
-            s.clipped.clear();
-            let (planes, setup) = (self.ctx.planes, self.ctx.setup);
-            s.clipped.extend(
-                s.emitted
-                    .iter()
-                    .map(|&o| ClipVertex::of_output(o, planes, setup)),
-            );
-            s.counters.primitives += (s.list.len() / per) as u64;
-            for prim in s.list.chunks_exact(per) {
-                let v = |j: usize| &s.clipped[prim[j.min(per - 1)] as usize];
-                f([v(0), v(1), v(2)], k as u32);
+        let asm = self.ctx.asm;
+        for (inst, k) in crate::instance_major(range.start, self.nprims).take(range.len()) {
+            let ids = &asm.ids[k * asm.stride..(k + 1) * asm.stride];
+            s.input.clear();
+            s.input.extend(ids.iter().map(|&id| {
+                to_output(&self.ctx.shaded[inst * self.ctx.span + (id - asm.min_id) as usize])
+            }));
+            let output = self.gs.output();
+            let per = kind_vertices(output.primitive());
+            for invocation in 0..self.gs.invocations().max(1) {
+                s.emitted.clear();
+                s.strips.clear();
+                let input = GeometryInput::new(
+                    &s.input,
+                    self.ctx.topology,
+                    k as u32,
+                    invocation,
+                    self.ctx.first_instance.wrapping_add(inst as u32),
+                );
+                let mut out =
+                    GeometryEmitter::new(&mut s.emitted, &mut s.strips, self.gs.max_vertices());
+                self.gs.shade(&input, &mut out);
+                out.end_primitive();
+                s.counters.invocations += 1;
+                s.counters.dropped += out.dropped();
+                s.list.clear();
+                strips_to_list(output, &s.strips, &mut s.list);
+                s.clipped.clear();
+                let (planes, setup) = (self.ctx.planes, self.ctx.setup);
+                s.clipped.extend(
+                    s.emitted
+                        .iter()
+                        .map(|&o| ClipVertex::of_output(o, planes, setup)),
+                );
+                s.counters.primitives += (s.list.len() / per) as u64;
+                for prim in s.list.chunks_exact(per) {
+                    let v = |j: usize| &s.clipped[prim[j.min(per - 1)] as usize];
+                    f([v(0), v(1), v(2)], k as u32);
+                }
             }
         }
     }

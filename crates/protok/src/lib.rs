@@ -97,6 +97,17 @@ pub(crate) fn map4<T: Copy, U>(a: [T; 4], mut f: impl FnMut(T) -> U) -> [U; 4] {
     [f(a[0]), f(a[1]), f(a[2]), f(a[3])]
 }
 
+/// The `(instance, index)` pairs of the instance-major positions `start, start + 1, ...`
+/// with `per` items an instance: one division for the first, then counted on (the front
+/// end's primitives and the vertex stage's vertices; `per` 0 yields `(0, 0)` pairs).
+#[inline(always)]
+pub(crate) fn instance_major(start: usize, per: usize) -> impl Iterator<Item = (usize, usize)> {
+    let first = start.checked_div(per).map_or((0, 0), |i| (i, start % per));
+    std::iter::successors(Some(first), move |&(i, k)| {
+        Some(if k + 1 == per { (i + 1, 0) } else { (i, k + 1) })
+    })
+}
+
 pub use glam;
 pub use protok_derive::Varyings;
 

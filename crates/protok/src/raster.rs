@@ -602,9 +602,9 @@ fn shade_block<FS: FragmentShader, const M: u8>(
     stats_out.add(stats);
 }
 
-/// Quad `q`'s barycentrics, depths and keys from a block's quad-major arrays. A function
-/// that is always inlined, rather than a closure in `shade_block`: the compiler once left
-/// that closure out of line in one build.
+/// Quad `q`'s barycentrics, depths and keys from a block's quad-major arrays (always
+/// inlined: with this body written in `shade_block`'s `prep_of` closure, one build left the
+/// closure out of line).
 #[inline(always)]
 fn quad_prep(
     lb: &[f32; BLOCK_PIXELS],

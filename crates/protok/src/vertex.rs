@@ -33,27 +33,22 @@ pub(crate) fn shade_vertices<VS: VertexShader, const D: usize>(
         .enumerate()
         .map(|(c, chunk)| {
             let mut n = 0u64;
-            // The instance and vertex of the chunk's first slot by one division, then
-            // counted on (no division per vertex).
-            let (mut inst, mut local) = ((c * CHUNK / span) as u32, c * CHUNK % span);
-            for slot in chunk.iter_mut() {
-                let shade = used.is_none_or(|u| u[local]);
-                if shade {
-                    let id = min_id + local as u32;
-                    let o = vs.shade(
-                        &vertices[id as usize],
-                        VertexIds {
-                            vertex: id,
-                            instance: first_instance.wrapping_add(inst),
-                        },
-                    );
-                    *slot = ClipVertex::of_output(o, planes, setup);
-                    n += 1;
+            // The instance and vertex of each slot without a division per vertex.
+            let at = crate::instance_major(c * CHUNK, span);
+            for (slot, (inst, local)) in chunk.iter_mut().zip(at) {
+                if used.is_some_and(|u| !u[local]) {
+                    continue;
                 }
-                local += 1;
-                if local == span {
-                    (inst, local) = (inst + 1, 0);
-                }
+                let id = min_id + local as u32;
+                let o = vs.shade(
+                    &vertices[id as usize],
+                    VertexIds {
+                        vertex: id,
+                        instance: first_instance.wrapping_add(inst as u32),
+                    },
+                );
+                *slot = ClipVertex::of_output(o, planes, setup);
+                n += 1;
             }
             n
         })

@@ -555,7 +555,12 @@ fn footprint_indices_u32(
     // With x < width and y < height, y * width + x < width * height, which fits in u32 when
     // the level does.
     let fits = width as u64 * height as u64 <= len.min(u32::MAX as usize) as u64;
-    let inside = |c: [[u32; 4]; 2], n: u32| c.iter().flatten().fold(true, |all, &v| all & (v < n));
+    // Written out lane by lane: as an iterator fold (`c.iter().flatten().fold(..)`) LLVM
+    // kept it out of line, without AVX2, in one release build (0.5% of phong_tex).
+    let inside = |c: [[u32; 4]; 2], n: u32| {
+        let lane = |l: usize| (c[0][l] < n) & (c[1][l] < n);
+        lane(0) & lane(1) & lane(2) & lane(3)
+    };
     if !(fits && inside(xs, width) && inside(ys, height)) {
         return None;
     }

@@ -1240,14 +1240,15 @@ impl<GS: GeometryShader, const D: usize> PrimSource<D> for GeometryPrims<'_, GS,
         F: FnMut([&ClipVertex<GS::Out, D>; 3], u32),
     {
         let asm = self.ctx.asm;
+        let output = self.gs.output();
+        let per = kind_vertices(output.primitive());
+        let (planes, setup) = (self.ctx.planes, self.ctx.setup);
         for (inst, k) in crate::instance_major(range.start, self.nprims).take(range.len()) {
             let ids = &asm.ids[k * asm.stride..(k + 1) * asm.stride];
             s.input.clear();
             s.input.extend(ids.iter().map(|&id| {
                 to_output(&self.ctx.shaded[inst * self.ctx.span + (id - asm.min_id) as usize])
             }));
-            let output = self.gs.output();
-            let per = kind_vertices(output.primitive());
             for invocation in 0..self.gs.invocations().max(1) {
                 s.emitted.clear();
                 s.strips.clear();
@@ -1267,7 +1268,6 @@ impl<GS: GeometryShader, const D: usize> PrimSource<D> for GeometryPrims<'_, GS,
                 s.list.clear();
                 strips_to_list(output, &s.strips, &mut s.list);
                 s.clipped.clear();
-                let (planes, setup) = (self.ctx.planes, self.ctx.setup);
                 s.clipped.extend(
                     s.emitted
                         .iter()

@@ -201,11 +201,15 @@ pub struct ShadowedVaryings {
 pub trait PhongInput: Varyings {
     /// Position, normal and texture coordinate.
     fn surface(&self) -> (Vec3, Vec3, Vec2);
+    /// Whether the varyings carry a position in the shadow map's space (`light_pos` is
+    /// then `Some` for every value).
+    const SHADOWED: bool;
     /// The position in the shadow map's space, for shadowed varyings.
     fn light_pos(&self) -> Option<Vec3>;
 }
 
 impl PhongInput for PhongVaryings {
+    const SHADOWED: bool = false;
     #[inline(always)]
     fn surface(&self) -> (Vec3, Vec3, Vec2) {
         (self.pos, self.normal, self.uv)
@@ -217,6 +221,7 @@ impl PhongInput for PhongVaryings {
 }
 
 impl PhongInput for ShadowedVaryings {
+    const SHADOWED: bool = true;
     #[inline(always)]
     fn surface(&self) -> (Vec3, Vec3, Vec2) {
         (self.pos, self.normal, self.uv)
@@ -332,34 +337,21 @@ impl<S: TexelSource, V: PhongInput> PhongFs<'_, S, V> {
         }
     }
 
-    /// [`Self::lit`] of the live lanes of a quad: one [`Sampler::sample_compare_quad`] of
-    /// all four lanes where every lane has its light-space position (the other lanes' values
-    /// are unspecified), else each live lane's own lookup (1 for the others).
+    /// [`Self::lit`] of the four lanes of a quad (the helpers' too: their colours are never
+    /// written, and a copy of only the live lanes cost a branch per lane): one
+    /// [`Sampler::sample_compare_quad`] of the positions by component (`Quad::lanes`).
     #[inline(always)]
-    fn lit_quad(&self, quad: &Quad<V>, live: u8) -> [f32; 4] {
-        let mut lit = [1.0; 4];
-        let Some((map, s, bias)) = &self.shadow else {
-            return lit;
+    fn lit_quad(&self, quad: &Quad<V>) -> [f32; 4] {
+        let (Some((map, s, bias)), true) = (&self.shadow, V::SHADOWED) else {
+            return [1.0; 4];
         };
-        let lane = |k: usize| quad.varyings[k].light_pos();
-        if let [Some(p0), Some(p1), Some(p2), Some(p3)] = [lane(0), lane(1), lane(2), lane(3)] {
-            // Written out rather than `array::map` (see `shade_quad`).
-            let uv = |p: Vec3| Vec2::new(p.x, p.y);
-            let z = |p: Vec3| p.z - bias;
-            // Every lane's value, the helpers' too: their colours are never written, and a
-            // copy of only the live lanes cost a branch per lane.
-            return s.sample_compare_quad(
-                *map,
-                [uv(p0), uv(p1), uv(p2), uv(p3)],
-                [z(p0), z(p1), z(p2), z(p3)],
-            );
-        }
-        for (k, v) in quad.varyings.iter().enumerate() {
-            if live & (1 << k) != 0 {
-                lit[k] = self.lit(v.light_pos());
-            }
-        }
-        lit
+        // Written out rather than `array::map`, which the compiler left as a call copying
+        // the lanes through the stack (3.9% of the shadow workload, with store-forwarding
+        // stalls).
+        let [x, y, z] = quad.lanes(|v| v.light_pos().unwrap_or(Vec3::ZERO));
+        let uv = |l: usize| Vec2::new(x[l], y[l]);
+        let z = |l: usize| z[l] - bias;
+        s.sample_compare_quad(*map, [uv(0), uv(1), uv(2), uv(3)], [z(0), z(1), z(2), z(3)])
     }
 }
 
@@ -367,6 +359,8 @@ impl<S: TexelSource, V: PhongInput> FragmentShader for PhongFs<'_, S, V> {
     type Varyings = V;
     type Output = Vec4;
     const MAY_DISCARD: bool = false;
+    // The shadow map's coordinates by component (`Quad::lanes`, in `lit_quad`).
+    const QUAD_SOURCE: bool = V::SHADOWED;
 
     /// One fragment: the reference form of the program, which [`Self::shade_quad`] runs
     /// four lanes at a time.
@@ -402,15 +396,30 @@ impl<S: TexelSource, V: PhongInput> FragmentShader for PhongFs<'_, S, V> {
         // The texture first: sampled after the lighting, with the lighting's values live
         // across it, phong_tex took 11% longer (a library-only driver, 1 thread: 89.9
         // against 80.9 ms a frame, the same pixels).
-        let albedo =
-            Fragment::new(quad, 0).texture_quad(&self.sampler, self.albedo, |v| v.surface().2);
-        // Written out rather than `array::map`, which the compiler left as a call copying
-        // the lanes through the stack (3.9% of the shadow workload, with store-forwarding
-        // stalls).
-        let lane = |k: usize| quad.varyings[k].surface();
-        let surface = [lane(0), lane(1), lane(2), lane(3)];
-        let n = V3x4::of(surface.map(|s| s.1)).normalize();
-        let view = (V3x4::splat(self.eye) - V3x4::of(surface.map(|s| s.0))).normalize();
+        // With the interpolation's source (the shadowed varyings): the texture coordinates,
+        // position and normal by component (`Quad::lanes`), instead of transposing the lanes'
+        // varyings. The same colours either way.
+        let (albedo, n, view) = if Self::QUAD_SOURCE {
+            let albedo = Fragment::new(quad, 0).texture_quad_at(
+                &self.sampler,
+                self.albedo,
+                quad.lanes(|v| v.surface().2),
+            );
+            let n = V3x4::by(quad.lanes(|v| v.surface().1)).normalize();
+            let pos = V3x4::by(quad.lanes(|v| v.surface().0));
+            (albedo, n, (V3x4::splat(self.eye) - pos).normalize())
+        } else {
+            let albedo =
+                Fragment::new(quad, 0).texture_quad(&self.sampler, self.albedo, |v| v.surface().2);
+            // Written out rather than `array::map`, which the compiler left as a call copying
+            // the lanes through the stack (3.9% of the shadow workload, with store-forwarding
+            // stalls).
+            let lane = |k: usize| quad.varyings[k].surface();
+            let surface = [lane(0), lane(1), lane(2), lane(3)];
+            let n = V3x4::of(surface.map(|s| s.1)).normalize();
+            let view = (V3x4::splat(self.eye) - V3x4::of(surface.map(|s| s.0))).normalize();
+            (albedo, n, view)
+        };
         let l = V3x4::splat(self.light_dir);
         let h = (l + view).normalize();
         let zero = f32x4::ZERO;
@@ -420,7 +429,7 @@ impl<S: TexelSource, V: PhongInput> FragmentShader for PhongFs<'_, S, V> {
             spec = spec * spec;
         }
         let spec = ndl.simd_gt(zero).select(spec, zero);
-        let lit = f32x4::new(self.lit_quad(quad, live));
+        let lit = f32x4::new(self.lit_quad(quad));
         // albedo * (ambient + lit * ndl * 1) + lit * spec * 0.5, per channel.
         let diffuse = f32x4::splat(0.1) + lit * ndl * f32x4::ONE;
         let specular = lit * spec * f32x4::HALF;
@@ -451,6 +460,15 @@ impl V3x4 {
             x: f32x4::new(v.map(|v| v.x)),
             y: f32x4::new(v.map(|v| v.y)),
             z: f32x4::new(v.map(|v| v.z)),
+        }
+    }
+    /// From [`Quad::lanes`]' components.
+    #[inline(always)]
+    fn by([x, y, z]: [[f32; 4]; 3]) -> Self {
+        V3x4 {
+            x: f32x4::new(x),
+            y: f32x4::new(y),
+            z: f32x4::new(z),
         }
     }
     #[inline(always)]
@@ -505,9 +523,12 @@ impl std::ops::Sub for V3x4 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use protok::{DepthFormat, DepthStencilTarget};
+    use protok::{DepthFormat, DepthStencilTarget, QuadSource, Varyings, Weights};
 
-    /// A quad of shadowed varyings whose values follow a small pseudo-random walk.
+    /// A quad of shadowed varyings whose values follow a small pseudo-random walk: by seed,
+    /// lanes given as they are (no source), lanes interpolated from three vertices at
+    /// perspective weights, or from plane equations at pixel positions, as the rasterizer
+    /// builds them (so that `Quad::lanes` reads the source).
     fn quad(seed: u32) -> Quad<ShadowedVaryings> {
         let mut s = seed.wrapping_mul(2_654_435_761).wrapping_add(12345);
         let mut r = move || {
@@ -523,20 +544,57 @@ mod tests {
             uv: v3().truncate(),
             light_pos: v3() * 0.5 + Vec3::splat(0.5),
         };
-        let step = ShadowedVaryings {
+        let mut step = || ShadowedVaryings {
             pos: v3() * 0.01,
             normal: v3() * 0.02,
             uv: v3().truncate() * 0.003,
             light_pos: v3() * 0.001,
         };
-        let at = |i: f32| ShadowedVaryings {
-            pos: base.pos + step.pos * i,
-            normal: base.normal + step.normal * i,
-            uv: base.uv + step.uv * i,
-            light_pos: base.light_pos + step.light_pos * i,
+        let (step, step2) = (step(), step());
+        let at = |i: f32, j: f32| ShadowedVaryings {
+            pos: base.pos + step.pos * i + step2.pos * j,
+            normal: base.normal + step.normal * i + step2.normal * j,
+            uv: base.uv + step.uv * i + step2.uv * j,
+            light_pos: base.light_pos + step.light_pos * i + step2.light_pos * j,
+        };
+        let (varyings, source) = match seed % 3 {
+            0 => (
+                [at(0.0, 0.0), at(1.0, 0.0), at(1.7, 0.3), at(2.9, 0.1)],
+                None,
+            ),
+            1 => {
+                let corners = [at(0.0, 0.0), at(3.0, 0.5), at(-1.0, 2.5)];
+                let (wb, wc) = ([0.1, 0.4, 0.15, 0.45], [0.2, 0.25, 0.5, 0.55]);
+                let lane = |l: usize| {
+                    let w = Weights {
+                        perspective: (wb[l], wc[l]),
+                        linear: (0.0, 0.0),
+                    };
+                    Varyings::interpolate(&corners[0], &corners[1], &corners[2], &w)
+                };
+                let source = QuadSource {
+                    corners,
+                    planar: false,
+                    at: [wb, wc],
+                };
+                ([lane(0), lane(1), lane(2), lane(3)], Some(source))
+            }
+            _ => {
+                // Plane coefficients: the value at the origin and the steps along x and y.
+                let corners = [base, step, step2];
+                let (x, y) = ([6.0, 7.0, 6.0, 7.0], [9.0, 9.0, 8.0, 8.0]);
+                let lane =
+                    |l: usize| Varyings::plane(&corners[0], &corners[1], &corners[2], x[l], y[l]);
+                let source = QuadSource {
+                    corners,
+                    planar: true,
+                    at: [x, y],
+                };
+                ([lane(0), lane(1), lane(2), lane(3)], Some(source))
+            }
         };
         Quad {
-            varyings: [at(0.0), at(1.0), at(1.7), at(2.9)],
+            varyings,
             depth: [0.5; 4],
             inv_w: [1.0; 4],
             linear: [(0.0, 0.0); 4],
@@ -547,6 +605,7 @@ mod tests {
             lower_left: true,
             front_facing: true,
             primitive_id: 0,
+            source,
         }
     }
 

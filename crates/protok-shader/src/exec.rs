@@ -1283,6 +1283,7 @@ fn quad_of<V: Copy>(varyings: [V; 4], lower_left: bool) -> Quad<V> {
         lower_left,
         front_facing: true,
         primitive_id: 0,
+        source: None,
     }
 }
 

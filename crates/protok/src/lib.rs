@@ -127,8 +127,8 @@ pub use resources::sampler::{
 pub use resources::target::{ColorTarget, DepthStencilTarget, TILE_SIZE};
 pub use resources::texture::{MipLevel, TexelSource, Texture, TextureKind};
 pub use shader::{
-    DepthOnly, Fragment, FragmentOutput, FragmentShader, Quad, VertexIds, VertexOutput,
+    DepthOnly, Fragment, FragmentOutput, FragmentShader, Quad, QuadSource, VertexIds, VertexOutput,
     VertexShader, WithDepth,
 };
 pub use stream::{StreamBuffer, StreamOutput, StreamStats, MAX_STREAM_RECORDS};
-pub use varyings::{Interpolation, Lanes, Varyings, Weights};
+pub use varyings::{Interpolation, Lanes, QuadLanes, Varyings, Weights};

@@ -14,7 +14,7 @@ use crate::resources::format::{
 };
 use crate::resources::target::{ClearPixel, TILE_SHIFT, TILE_SIZE};
 use crate::setup::{block_inside, block_outside, RasterPrim, SUBPIXEL};
-use crate::shader::{FragmentOutput, FragmentShader, Quad};
+use crate::shader::{FragmentOutput, FragmentShader, Quad, QuadSource};
 use crate::varyings::{Varyings, Weights};
 use glam::Vec4;
 
@@ -844,6 +844,9 @@ fn build_quad<FS: FragmentShader>(
     let [iwa, iwb, iwc] = prim.inv_w;
     let mut varyings = [FS::Varyings::default(); 4];
     let mut inv_w = [iwa; 4];
+    // The lanes' perspective weights of b and c, or their window coordinates for a planar
+    // primitive (`QuadSource::at`).
+    let mut at = [[0.0f32; 4]; 2];
     if prim.planar {
         let [a0, dadx, dady] = &prim.var;
         // Equal 1/w at the vertices: the plane equations at the pixel, in window
@@ -857,6 +860,7 @@ fn build_quad<FS: FragmentShader>(
             } else {
                 row
             } as f32;
+            (at[0][l], at[1][l]) = (px, py);
             *v = FS::Varyings::plane(a0, dadx, dady, px, py);
         }
     } else {
@@ -867,12 +871,14 @@ fn build_quad<FS: FragmentShader>(
             inv_w[l] = iw;
             if FS::Varyings::LANES > 0 {
                 let r = 1.0 / iw;
+                let perspective = (lb * iwb * r, lc * iwc * r);
+                (at[0][l], at[1][l]) = perspective;
                 varyings[l] = FS::Varyings::interpolate(
                     va,
                     vb,
                     vc,
                     &Weights {
-                        perspective: (lb * iwb * r, lc * iwc * r),
+                        perspective,
                         linear: (lb, lc),
                     },
                 );
@@ -891,6 +897,15 @@ fn build_quad<FS: FragmentShader>(
         lower_left: be.lower_left,
         front_facing: prim.front,
         primitive_id: prim.prim_id,
+        source: if FS::QUAD_SOURCE {
+            Some(QuadSource {
+                corners: prim.var,
+                planar: prim.planar,
+                at,
+            })
+        } else {
+            None
+        },
     }
 }
 

@@ -12,7 +12,7 @@ use crate::resources::{
     sampler::{LodRule, Sampler},
     texture::TexelSource,
 };
-use crate::varyings::{Lanes, Varyings};
+use crate::varyings::{Lanes, QuadLanes, Varyings};
 use glam::{Vec2, Vec3, Vec4};
 
 /// Identifiers a vertex shader receives with its vertex.
@@ -146,6 +146,10 @@ pub trait FragmentShader: Sync {
     /// Whether `shade` may return `None`. `false` lets the merge stage apply stencil
     /// fail/depth-fail operations before shading.
     const MAY_DISCARD: bool = true;
+    /// Whether the rasterizer's quads carry [`Quad::source`], what their varyings are
+    /// interpolated from, so that [`Quad::lanes`] interpolates a field for the four lanes at
+    /// once by component instead of transposing the per-lane varyings.
+    const QUAD_SOURCE: bool = false;
     /// Shades one fragment.
     fn shade(&self, frag: &Fragment<Self::Varyings>) -> Option<Self::Output>;
     /// Shades the `live` lanes of a quad (bit i = lane i); `None` for the lanes it discards
@@ -194,6 +198,70 @@ pub struct Quad<V> {
     pub front_facing: bool,
     /// Index of the primitive in its draw (`gl_PrimitiveID`).
     pub primitive_id: u32,
+    /// What the rasterizer interpolated `varyings` from, for [`Quad::lanes`]: given to the
+    /// programs that ask for it ([`FragmentShader::QUAD_SOURCE`]); `None` otherwise, and
+    /// for a quad built from its varyings alone.
+    pub source: Option<QuadSource<V>>,
+}
+
+/// What a rasterized quad's varyings were interpolated from, so that [`Quad::lanes`] can
+/// interpolate a field for the four lanes at once, by component.
+#[derive(Clone, Copy, Debug)]
+pub struct QuadSource<V> {
+    /// The primitive's varyings at its vertices a, b, c, or for a planar primitive its
+    /// plane coefficients: the value at the window origin, and the slopes along x and y.
+    pub corners: [V; 3],
+    /// Whether the varyings are plane equations (the vertices' 1/w are equal).
+    pub planar: bool,
+    /// The lanes' perspective-correct barycentric weights of vertices b and c, or for a
+    /// planar primitive the lanes' window x and y where the planes are evaluated.
+    pub at: [[f32; 4]; 2],
+}
+
+impl<V: Varyings> Quad<V> {
+    /// The four lanes of a perspective-correct (default-qualified) field of the varyings,
+    /// stored by component (component k of lane l at `[k][l]`): the values
+    /// `field(&self.varyings[l])`, bit for bit, without their per-lane layout. `field`
+    /// selects a field (`|v| v.normal`). From the interpolation's source when the quad
+    /// has one (the rasterizer's quads), else from `varyings`.
+    ///
+    /// ```
+    /// # use protok::*; use protok::glam::Vec3;
+    /// let corners = [Vec3::new(1.0, 2.0, 3.0), Vec3::new(-1.0, 0.5, 2.0), Vec3::ZERO];
+    /// let (wb, wc) = ([0.0, 0.25, 0.5, 0.125], [0.0, 0.5, 0.125, 0.75]);
+    /// let quad = Quad {
+    ///     varyings: [0, 1, 2, 3].map(|l| {
+    ///         let w = Weights { perspective: (wb[l], wc[l]), linear: (0.0, 0.0) };
+    ///         Varyings::interpolate(&corners[0], &corners[1], &corners[2], &w)
+    ///     }),
+    ///     depth: [0.5; 4], inv_w: [1.0; 4], linear: [(0.0, 0.0); 4], vertex_inv_w: [1.0; 3],
+    ///     x: 0, y: 0, coverage: 15, lower_left: false, front_facing: true, primitive_id: 0,
+    ///     source: Some(QuadSource { corners, planar: false, at: [wb, wc] }),
+    /// };
+    /// let lanes = quad.lanes(|v| *v);
+    /// for l in 0..4 {
+    ///     assert_eq!([lanes[0][l], lanes[1][l], lanes[2][l]], quad.varyings[l].to_array());
+    /// }
+    /// ```
+    #[inline(always)]
+    pub fn lanes<T: QuadLanes>(&self, field: impl Fn(&V) -> T) -> T::Quad {
+        match &self.source {
+            Some(QuadSource {
+                corners: [a, b, c],
+                planar: false,
+                at: [wb, wc],
+            }) => T::interpolate_quad(&field(a), &field(b), &field(c), *wb, *wc),
+            Some(QuadSource {
+                corners: [a0, dx, dy],
+                planar: true,
+                at: [x, y],
+            }) => T::plane_quad(&field(a0), &field(dx), &field(dy), *x, *y),
+            None => {
+                let v = &self.varyings;
+                T::by_component([field(&v[0]), field(&v[1]), field(&v[2]), field(&v[3])])
+            }
+        }
+    }
 }
 
 /// One fragment: a lane of a [`Quad`].
@@ -388,6 +456,7 @@ impl<'q, V: Varyings> Fragment<'q, V> {
     ///     varyings: [at(0.0, 0.0), at(1.0, 0.0), at(0.0, 1.0), at(1.0, 1.0)],
     ///     depth: [0.5; 4], inv_w: [1.0; 4], linear: [(0.0, 0.0); 4], vertex_inv_w: [1.0; 3],
     ///     x: 0, y: 0, coverage: 15, lower_left: false, front_facing: true, primitive_id: 0,
+    ///     source: None,
     /// };
     /// let footprint = Sampler { lod_rule: LodRule::Footprint, ..Sampler::TRILINEAR };
     /// let aniso = Sampler { max_anisotropy: 8.0, ..Sampler::TRILINEAR };
@@ -409,6 +478,55 @@ impl<'q, V: Varyings> Fragment<'q, V> {
         let lambda = match sampler.lod_rule {
             LodRule::Derivatives => {
                 let (dx, dy) = self.derivatives_coarse_of(|f| uv(f.varyings()));
+                if sampler.max_anisotropy > 1.0 {
+                    return at.map(|p| sampler.sample_grad(tex, p, dx, dy));
+                }
+                sampler.lod_to_sample(tex.level_size(0), dx, dy)
+            }
+            LodRule::Footprint => {
+                let sides = [at[1] - at[0], at[3] - at[2], at[2] - at[0], at[3] - at[1]];
+                sampler.lod_footprint(tex.level_size(0), sides)
+            }
+        };
+        sampler.sample_level_quad(tex, at, lambda)
+    }
+
+    /// [`texture_quad`](Self::texture_quad) at the four lanes' coordinates given by
+    /// component (`[u, v]`, lane l's at `[u[l], v[l]]`), as [`Quad::lanes`] returns them:
+    /// the same colours as `texture_quad` of the same coordinates.
+    ///
+    /// ```
+    /// # use protok::*; use protok::glam::Vec2;
+    /// # let texels = (0..16 * 16 * 4).map(|i| (i * 37 % 251) as u8).collect();
+    /// # let mut tex = Texture::new(16, 16, ColorFormat::Rgba8Unorm, texels).unwrap();
+    /// # tex.generate_mipmaps();
+    /// let at = |x: f32, y: f32| Vec2::new(0.1 + x * 0.21, 0.3 + y * 0.11 + x * 0.02);
+    /// let quad = Quad {
+    ///     varyings: [at(0.0, 0.0), at(1.0, 0.0), at(0.0, 1.0), at(1.0, 1.0)],
+    ///     depth: [0.5; 4], inv_w: [1.0; 4], linear: [(0.0, 0.0); 4], vertex_inv_w: [1.0; 3],
+    ///     x: 0, y: 0, coverage: 15, lower_left: true, front_facing: true, primitive_id: 0,
+    ///     source: None,
+    /// };
+    /// let f = Fragment::new(&quad, 0);
+    /// let s = Sampler::TRILINEAR;
+    /// let lanes = f.texture_quad_at(&s, &tex, quad.lanes(|uv| *uv));
+    /// assert_eq!(lanes, f.texture_quad(&s, &tex, |uv| *uv));
+    /// ```
+    #[inline(always)]
+    pub fn texture_quad_at(
+        &self,
+        sampler: &Sampler,
+        tex: &impl TexelSource,
+        [u, v]: [[f32; 4]; 2],
+    ) -> [Vec4; 4] {
+        let lane = |l: usize| Vec2::new(u[l], v[l]);
+        let at = [lane(0), lane(1), lane(2), lane(3)];
+        let lambda = match sampler.lod_rule {
+            LodRule::Derivatives => {
+                // The coarse derivatives of `derivatives_coarse_of`: along the quad's first
+                // row (the lower one with a lower-left origin), and down its left column.
+                let first = if self.quad.lower_left { 2 } else { 0 };
+                let (dx, dy) = (at[first + 1] - at[first], at[2] - at[0]);
                 if sampler.max_anisotropy > 1.0 {
                     return at.map(|p| sampler.sample_grad(tex, p, dx, dy));
                 }

@@ -144,6 +144,100 @@ impl<const N: usize> Lanes for [f32; N] {
     }
 }
 
+/// A [`Lanes`] value of the four lanes of a quad at once, stored by component: what
+/// [`Quad::lanes`](crate::Quad::lanes) returns, so that a program shading a whole quad
+/// reads its inputs as vectors of four lanes (structure of arrays) without transposing the
+/// quad's per-lane varyings.
+///
+/// Implemented for `f32` (`[f32; 4]`, one value per lane) and `Vec2`, `Vec3`, `Vec4`
+/// (`[[f32; 4]; N]`: component k of lane l at `[k][l]`).
+pub trait QuadLanes: Lanes {
+    /// The four lanes by component.
+    type Quad: Copy;
+    /// [`Lanes::interpolate`] at four weights `(wb[l], wc[l])`, the same operations in the
+    /// same order for each lane.
+    fn interpolate_quad(a: &Self, b: &Self, c: &Self, wb: [f32; 4], wc: [f32; 4]) -> Self::Quad;
+    /// [`Lanes::plane`] at four points `(x[l], y[l])`, the same operations for each lane.
+    fn plane_quad(a0: &Self, dx: &Self, dy: &Self, x: [f32; 4], y: [f32; 4]) -> Self::Quad;
+    /// The lanes of four values, by component.
+    fn by_component(v: [Self; 4]) -> Self::Quad;
+}
+
+impl QuadLanes for f32 {
+    type Quad = [f32; 4];
+    #[inline(always)]
+    fn interpolate_quad(a: &Self, b: &Self, c: &Self, wb: [f32; 4], wc: [f32; 4]) -> [f32; 4] {
+        let (db, dc) = (b - a, c - a);
+        let mut out = [0.0; 4];
+        for l in 0..4 {
+            out[l] = a + wb[l] * db + wc[l] * dc;
+        }
+        out
+    }
+    #[inline(always)]
+    fn plane_quad(a0: &Self, dx: &Self, dy: &Self, x: [f32; 4], y: [f32; 4]) -> [f32; 4] {
+        let mut out = [0.0; 4];
+        for l in 0..4 {
+            out[l] = fma(*dy, y[l], fma(*dx, x[l], *a0));
+        }
+        out
+    }
+    #[inline(always)]
+    fn by_component(v: [Self; 4]) -> [f32; 4] {
+        v
+    }
+}
+
+macro_rules! vec_quad_lanes {
+    ($t:ty, $n:expr) => {
+        impl QuadLanes for $t {
+            type Quad = [[f32; 4]; $n];
+            #[inline(always)]
+            fn interpolate_quad(
+                a: &Self,
+                b: &Self,
+                c: &Self,
+                wb: [f32; 4],
+                wc: [f32; 4],
+            ) -> Self::Quad {
+                // `*a + (*b - *a) * wb + (*c - *a) * wc` of each lane, component by component.
+                let (a, db, dc) = (a.to_array(), (*b - *a).to_array(), (*c - *a).to_array());
+                let mut out = [[0.0; 4]; $n];
+                for k in 0..$n {
+                    for l in 0..4 {
+                        out[k][l] = a[k] + db[k] * wb[l] + dc[k] * wc[l];
+                    }
+                }
+                out
+            }
+            #[inline(always)]
+            fn plane_quad(a0: &Self, dx: &Self, dy: &Self, x: [f32; 4], y: [f32; 4]) -> Self::Quad {
+                let (a0, dx, dy) = (a0.to_array(), dx.to_array(), dy.to_array());
+                let mut out = [[0.0; 4]; $n];
+                for k in 0..$n {
+                    for l in 0..4 {
+                        out[k][l] = fma(dy[k], y[l], fma(dx[k], x[l], a0[k]));
+                    }
+                }
+                out
+            }
+            #[inline(always)]
+            fn by_component(v: [Self; 4]) -> Self::Quad {
+                let mut out = [[0.0; 4]; $n];
+                for k in 0..$n {
+                    for l in 0..4 {
+                        out[k][l] = v[l][k];
+                    }
+                }
+                out
+            }
+        }
+    };
+}
+vec_quad_lanes!(Vec2, 2);
+vec_quad_lanes!(Vec3, 3);
+vec_quad_lanes!(Vec4, 4);
+
 macro_rules! int_lanes {
     ($t:ty) => {
         /// Integer varyings are carried bit for bit; interpolation keeps vertex a's value,

@@ -567,3 +567,112 @@ fn fragment_position_and_barycentrics() {
         }
     }
 }
+
+/// Checks every quad it shades: `Quad::lanes` of a field gives the lanes of the quad's
+/// varyings bit for bit.
+struct LanesCheck {
+    quads: std::sync::atomic::AtomicU64,
+    planar: std::sync::atomic::AtomicU64,
+    mismatches: std::sync::atomic::AtomicU64,
+}
+
+impl FragmentShader for LanesCheck {
+    type Varyings = Vec4;
+    type Output = Vec4;
+    const QUAD_SOURCE: bool = true;
+    fn shade(&self, f: &Fragment<Vec4>) -> Option<Vec4> {
+        Some(*f.varyings())
+    }
+    fn shade_quad(&self, quad: &Quad<Vec4>, live: u8) -> [Option<Vec4>; 4] {
+        use std::sync::atomic::Ordering::Relaxed;
+        let v = quad.varyings;
+        let bits = |x: f32| x.to_bits();
+        let mut same = true;
+        let all = quad.lanes(|v| *v);
+        let xy = quad.lanes(|v| v.truncate().truncate());
+        let w = quad.lanes(|v| v.w);
+        for l in 0..4 {
+            for k in 0..4 {
+                same &= bits(all[k][l]) == bits(v[l][k]);
+            }
+            same &= bits(xy[0][l]) == bits(v[l].x) && bits(xy[1][l]) == bits(v[l].y);
+            same &= bits(w[l]) == bits(v[l].w);
+        }
+        self.quads.fetch_add(1, Relaxed);
+        match quad.source {
+            Some(s) if s.planar => _ = self.planar.fetch_add(1, Relaxed),
+            Some(_) => {}
+            None => same = false,
+        }
+        if !same {
+            self.mismatches.fetch_add(1, Relaxed);
+        }
+        let mut out = [None; 4];
+        for (l, o) in out.iter_mut().enumerate() {
+            if live & (1 << l) != 0 {
+                *o = Some(v[l]);
+            }
+        }
+        out
+    }
+}
+
+/// The rasterizer's quads carry what their varyings were interpolated from: for triangles
+/// with and without perspective (equal 1/w at the vertices takes the plane equations), for
+/// both origins, `Quad::lanes` agrees with the per-lane varyings bit for bit.
+#[test]
+fn quad_lanes_match_the_lanes_varyings() {
+    let tris: [[[f32; 2]; 3]; 3] = [
+        [[3.0, 2.0], [60.0, 10.0], [20.0, 61.0]],
+        [[62.0, 62.0], [1.0, 40.5], [33.25, 0.75]],
+        [[10.0, 30.0], [12.0, 31.5], [11.0, 33.0]],
+    ];
+    let attrs = [
+        Vec4::new(0.0, 1.0, 0.25, -2.0),
+        Vec4::new(3.0, -0.5, 0.75, 3.0),
+        Vec4::new(0.5, 2.5, -1.0, 0.5),
+    ];
+    for fill_rule in [FillRule::TopLeft, FillRule::BottomLeft] {
+        for ws in [[1.0f32; 3], [1.0, 2.5, 0.4]] {
+            let verts: Vec<Vert> = tris
+                .iter()
+                .flat_map(|t| {
+                    (0..3).map(move |i| {
+                        let v = px_vert(t[i][0], t[i][1], 0.5, W, H, attrs[i]);
+                        Vert {
+                            pos: v.pos * ws[i],
+                            attr: v.attr,
+                        }
+                    })
+                })
+                .collect();
+            let mut ct = ColorTarget::new(W, H, ColorFormat::Rgba32Float).unwrap();
+            let mut p = Pipeline::default();
+            p.raster.fill_rule = fill_rule;
+            let fs = LanesCheck {
+                quads: Default::default(),
+                planar: Default::default(),
+                mismatches: Default::default(),
+            };
+            device()
+                .draw(
+                    &mut RenderTargets::new().color(&mut ct),
+                    &p,
+                    &Pass,
+                    &fs,
+                    &Draw::new(&verts),
+                )
+                .unwrap();
+            let (quads, bad) = (fs.quads.into_inner(), fs.mismatches.into_inner());
+            assert!(quads > 500, "{fill_rule:?} w {ws:?}: {quads} quads");
+            // Equal 1/w: every quad from plane equations; else from the vertices.
+            let planar = fs.planar.into_inner();
+            let want = if ws == [1.0; 3] { quads } else { 0 };
+            assert_eq!(planar, want, "{fill_rule:?} w {ws:?}: planar quads");
+            assert_eq!(
+                bad, 0,
+                "{fill_rule:?} w {ws:?}: {bad} of {quads} quads differ"
+            );
+        }
+    }
+}

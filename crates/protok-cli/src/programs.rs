@@ -528,8 +528,8 @@ mod tests {
     /// A quad of shadowed varyings whose values follow a small pseudo-random walk: by seed,
     /// lanes given as they are (no source), lanes interpolated from three vertices at
     /// perspective weights, or from plane equations at pixel positions, as the rasterizer
-    /// builds them (so that `Quad::lanes` reads the source).
-    fn quad(seed: u32) -> Quad<ShadowedVaryings> {
+    /// builds them (so that `Quad::lanes` reads the source, whose corners `store` keeps).
+    fn quad(seed: u32, store: &mut [ShadowedVaryings; 3]) -> Quad<'_, ShadowedVaryings> {
         let mut s = seed.wrapping_mul(2_654_435_761).wrapping_add(12345);
         let mut r = move || {
             s ^= s << 13;
@@ -572,8 +572,9 @@ mod tests {
                     };
                     Varyings::interpolate(&corners[0], &corners[1], &corners[2], &w)
                 };
+                *store = corners;
                 let source = QuadSource {
-                    corners,
+                    corners: &*store,
                     planar: false,
                     at: [wb, wc],
                 };
@@ -585,8 +586,9 @@ mod tests {
                 let (x, y) = ([6.0, 7.0, 6.0, 7.0], [9.0, 9.0, 8.0, 8.0]);
                 let lane =
                     |l: usize| Varyings::plane(&corners[0], &corners[1], &corners[2], x[l], y[l]);
+                *store = corners;
                 let source = QuadSource {
-                    corners,
+                    corners: &*store,
                     planar: true,
                     at: [x, y],
                 };
@@ -626,7 +628,8 @@ mod tests {
             };
             let (mut bright, mut dark) = (0, 0);
             for seed in 0..2000 {
-                let q = quad(seed);
+                let mut store = [ShadowedVaryings::default(); 3];
+                let q = quad(seed, &mut store);
                 let live = (seed % 15 + 1) as u8;
                 let all = fs.shade_quad(&q, live);
                 for (l, out) in all.iter().enumerate() {

@@ -1270,7 +1270,7 @@ fn math(fun: Fun, kind: Kind, x: u32, y: u32, z: u32) -> u32 {
     }
 }
 
-fn quad_of<V: Copy>(varyings: [V; 4], lower_left: bool) -> Quad<V> {
+fn quad_of<V: Copy>(varyings: [V; 4], lower_left: bool) -> Quad<'static, V> {
     Quad {
         varyings,
         depth: [0.0; 4],

@@ -828,14 +828,14 @@ mod keys4 {
 /// The quad at `(qx, qy)` as the fragment stage sees it: the lanes' 1/w and varyings,
 /// interpolated from their barycentrics in `prep` (helper lanes included).
 #[inline(always)]
-fn build_quad<FS: FragmentShader>(
+fn build_quad<'p, FS: FragmentShader>(
     be: &BackEnd,
-    prim: &RasterPrim<FS::Varyings>,
+    prim: &'p RasterPrim<FS::Varyings>,
     qx: i32,
     qy: i32,
     coverage: u8,
     prep: &QuadPrep,
-) -> Quad<FS::Varyings> {
+) -> Quad<'p, FS::Varyings> {
     let QuadPrep { lin, depth, .. } = *prep;
 
     // The lanes' 1/w and varyings are computed first and the quad built from them in one
@@ -899,7 +899,7 @@ fn build_quad<FS: FragmentShader>(
         primitive_id: prim.prim_id,
         source: if FS::QUAD_SOURCE {
             Some(QuadSource {
-                corners: prim.var,
+                corners: &prim.var,
                 planar: prim.planar,
                 at,
             })

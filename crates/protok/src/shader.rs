@@ -174,7 +174,7 @@ pub trait FragmentShader: Sync {
 /// 0 = (x, y), 1 = (x+1, y), 2 = (x, y+1), 3 = (x+1, y+1); uncovered lanes are helpers,
 /// interpolated (extrapolated) but never written.
 #[derive(Clone, Copy, Debug)]
-pub struct Quad<V> {
+pub struct Quad<'s, V> {
     /// Interpolated varyings per lane.
     pub varyings: [V; 4],
     /// Window depth per lane.
@@ -201,16 +201,17 @@ pub struct Quad<V> {
     /// What the rasterizer interpolated `varyings` from, for [`Quad::lanes`]: given to the
     /// programs that ask for it ([`FragmentShader::QUAD_SOURCE`]); `None` otherwise, and
     /// for a quad built from its varyings alone.
-    pub source: Option<QuadSource<V>>,
+    pub source: Option<QuadSource<'s, V>>,
 }
 
 /// What a rasterized quad's varyings were interpolated from, so that [`Quad::lanes`] can
-/// interpolate a field for the four lanes at once, by component.
+/// interpolate a field for the four lanes at once, by component. It borrows the
+/// primitive's varyings (`'s`) rather than copying them into every quad.
 #[derive(Clone, Copy, Debug)]
-pub struct QuadSource<V> {
+pub struct QuadSource<'s, V> {
     /// The primitive's varyings at its vertices a, b, c, or for a planar primitive its
     /// plane coefficients: the value at the window origin, and the slopes along x and y.
-    pub corners: [V; 3],
+    pub corners: &'s [V; 3],
     /// Whether the varyings are plane equations (the vertices' 1/w are equal).
     pub planar: bool,
     /// The lanes' perspective-correct barycentric weights of vertices b and c, or for a
@@ -218,7 +219,7 @@ pub struct QuadSource<V> {
     pub at: [[f32; 4]; 2],
 }
 
-impl<V: Varyings> Quad<V> {
+impl<V: Varyings> Quad<'_, V> {
     /// The four lanes of a perspective-correct (default-qualified) field of the varyings,
     /// stored by component (component k of lane l at `[k][l]`): the values
     /// `field(&self.varyings[l])`, bit for bit, without their per-lane layout. `field`
@@ -236,7 +237,7 @@ impl<V: Varyings> Quad<V> {
     ///     }),
     ///     depth: [0.5; 4], inv_w: [1.0; 4], linear: [(0.0, 0.0); 4], vertex_inv_w: [1.0; 3],
     ///     x: 0, y: 0, coverage: 15, lower_left: false, front_facing: true, primitive_id: 0,
-    ///     source: Some(QuadSource { corners, planar: false, at: [wb, wc] }),
+    ///     source: Some(QuadSource { corners: &corners, planar: false, at: [wb, wc] }),
     /// };
     /// let lanes = quad.lanes(|v| *v);
     /// for l in 0..4 {
@@ -267,20 +268,20 @@ impl<V: Varyings> Quad<V> {
 /// One fragment: a lane of a [`Quad`].
 #[derive(Clone, Copy, Debug)]
 pub struct Fragment<'q, V> {
-    quad: &'q Quad<V>,
+    quad: &'q Quad<'q, V>,
     lane: usize,
 }
 
 impl<'q, V: Varyings> Fragment<'q, V> {
     /// The fragment at `lane` (0..4) of `quad`.
     #[inline(always)]
-    pub fn new(quad: &'q Quad<V>, lane: usize) -> Self {
+    pub fn new(quad: &'q Quad<'q, V>, lane: usize) -> Self {
         Fragment { quad, lane }
     }
 
     /// The quad the fragment belongs to.
     #[inline(always)]
-    pub fn quad(&self) -> &'q Quad<V> {
+    pub fn quad(&self) -> &'q Quad<'q, V> {
         self.quad
     }
 

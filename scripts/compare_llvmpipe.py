@@ -36,8 +36,10 @@ def main():
     ap.add_argument("--only", action="append", choices=WORKLOADS + list(VARIANTS))
     ap.add_argument("--single", action="store_true",
                     help="also one thread each: protok --threads 1 --no-overlap, llvmpipe --threads 0")
+    ap.add_argument("--protok", default=os.path.join(ROOT, "target", "release", "protok"),
+                    help="the protok binary to run (default: the release build)")
     a = ap.parse_args()
-    protok = os.path.join(ROOT, "target", "release", "protok")
+    protok = a.protok
     bench_py = os.path.join(a.anchor, "bench.py")
     names = a.only or WORKLOADS
     rows = []

@@ -557,7 +557,9 @@ mod tests {
             uv: base.uv + step.uv * i + step2.uv * j,
             light_pos: base.light_pos + step.light_pos * i + step2.light_pos * j,
         };
-        let (varyings, source) = match seed % 3 {
+        // The lanes, and the interpolation source they came from: the corners, whether
+        // they are plane coefficients, and the lanes' weights or pixel positions.
+        let (varyings, from) = match seed % 3 {
             0 => (
                 [at(0.0, 0.0), at(1.0, 0.0), at(1.7, 0.3), at(2.9, 0.1)],
                 None,
@@ -572,13 +574,8 @@ mod tests {
                     };
                     Varyings::interpolate(&corners[0], &corners[1], &corners[2], &w)
                 };
-                *store = corners;
-                let source = QuadSource {
-                    corners: &*store,
-                    planar: false,
-                    at: [wb, wc],
-                };
-                ([lane(0), lane(1), lane(2), lane(3)], Some(source))
+                let lanes = [lane(0), lane(1), lane(2), lane(3)];
+                (lanes, Some((corners, false, [wb, wc])))
             }
             _ => {
                 // Plane coefficients: the value at the origin and the steps along x and y.
@@ -586,15 +583,18 @@ mod tests {
                 let (x, y) = ([6.0, 7.0, 6.0, 7.0], [9.0, 9.0, 8.0, 8.0]);
                 let lane =
                     |l: usize| Varyings::plane(&corners[0], &corners[1], &corners[2], x[l], y[l]);
-                *store = corners;
-                let source = QuadSource {
-                    corners: &*store,
-                    planar: true,
-                    at: [x, y],
-                };
-                ([lane(0), lane(1), lane(2), lane(3)], Some(source))
+                let lanes = [lane(0), lane(1), lane(2), lane(3)];
+                (lanes, Some((corners, true, [x, y])))
             }
         };
+        let source = from.map(|(corners, planar, at)| {
+            *store = corners;
+            QuadSource {
+                corners: &*store,
+                planar,
+                at,
+            }
+        });
         Quad {
             varyings,
             depth: [0.5; 4],

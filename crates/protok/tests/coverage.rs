@@ -813,3 +813,65 @@ fn bottom_left_fill_rule() {
     assert!(counts.iter().all(|&c| c <= 1));
     assert_eq!(counts.iter().filter(|&&c| c == 1).count(), 63 * 63);
 }
+
+/// Triangles within 2x2 pixel centres, many of which cover no centre (slivers, and triangles
+/// between centres), the rest one to four: each covers exactly the reference's centres under
+/// both fill rules, and writes one fragment for each.
+#[test]
+fn small_triangles_cover_exactly_their_centres() {
+    const S: u32 = 16;
+    let mut rng = Rng::new(23);
+    let mut seen = [0u32; 2];
+    for i in 0..600 {
+        // Vertices in [6.5, 8.5) on both axes, on the sub-pixel grid, so that the box of
+        // pixel centres a triangle can cover is at most 2x2 (centres 6.5 and 7.5); every
+        // few triangles on pixel centres or half-pixel positions, where the fill rule
+        // decides.
+        let mut pt = || {
+            let mut c = [0.0f32; 2];
+            for c in c.iter_mut() {
+                *c = 6.5 + rng.below(2 * 256) as f32 / 256.0;
+                match i % 4 {
+                    0 => *c = (*c - 0.5).floor() + 0.5,
+                    1 => *c = (*c * 2.0).floor() / 2.0,
+                    _ => {}
+                }
+            }
+            c
+        };
+        let t = [pt(), pt(), pt()];
+        let s = [snap(t[0]), snap(t[1]), snap(t[2])];
+        for rule in [FillRule::TopLeft, FillRule::BottomLeft] {
+            let mut p = counting_pipeline();
+            p.raster.fill_rule = rule;
+            let mut ct = ColorTarget::new(S, S, ColorFormat::R8Unorm).unwrap();
+            let st = draw_px(
+                &device(),
+                &mut RenderTargets::new().color(&mut ct),
+                &p,
+                &[t],
+                ONE_UNIT,
+            );
+            let counts = r8(&ct);
+            let mut covered = 0;
+            for y in 0..S {
+                for x in 0..S {
+                    let want = reference_covers_with(s, x as i64, y as i64, rule);
+                    covered += want as u64;
+                    assert_eq!(
+                        counts[(y * S + x) as usize],
+                        want as u8,
+                        "triangle {i} {t:?} {rule:?} pixel ({x}, {y})"
+                    );
+                }
+            }
+            assert_eq!(
+                st.raster.fragments_written, covered,
+                "triangle {i} {t:?} {rule:?}"
+            );
+            seen[(covered > 0) as usize] += 1;
+        }
+    }
+    // Both kinds occur often enough for the test to mean something.
+    assert!(seen.iter().all(|&n| n > 100), "empty / covering: {seen:?}");
+}

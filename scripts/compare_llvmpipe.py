@@ -3,6 +3,7 @@
 ratio table (protok time / llvmpipe time; below 1.0 means protok is faster).
 
 Usage: scripts/compare_llvmpipe.py [--anchor DIR] [--rounds N] [--frames N] [--threads 1 2] [--single]
+       [--bound] [--protok BIN]
 The anchor DIR holds llvmpipe's bench.py (run its setup.sh once first). protok must be built:
 cargo build --release -p protok-cli.
 Thread counts are as the two benches define them: protok's N workers plus the calling thread
@@ -13,18 +14,38 @@ llvmpipe with LP_NUM_THREADS=0 (everything on the calling thread); its rows say 
 For each thread count and workload the two run alternately (A, B, A, B, ...), `--rounds` times;
 the reported ratio is the median of the per-round ratios, because these machines drift by
 1.3-1.6x over minutes.
+With 2 threads and `--single`, the scaling efficiency (2-thread speed-up over the single row,
+divided by 2) follows the table. `--bound` also times a streaming write (`memset` on one core,
+median of 9) of the bytes fill and blend write a frame, and prints protok's fill and blend
+times as multiples of it: how close they come to this machine's memory-bandwidth bound.
 """
-import argparse, json, os, statistics, subprocess, sys, platform, datetime
+import argparse, ctypes, json, os, statistics, subprocess, sys, platform, datetime, time
 
 WORKLOADS = ["fill", "tris", "phong_tex", "shadow", "blend"]  # the ones bench.py runs
 # protok workloads that do a peer workload's work another way: (protok name, peer name).
 VARIANTS = {"phong_tex_wgsl": "phong_tex", "phong_tex_wgsl_interp": "phong_tex"}
+# Bytes a frame writes, for the streaming-write bound: fill's 8 layers of 1920x1080 write colour
+# (RGBA8) and depth (a 32-bit word a pixel); blend's 8 layers write colour only.
+FRAME_BYTES = {"fill": 8 * 1920 * 1080 * (4 + 4), "blend": 8 * 1920 * 1080 * 4}
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 def run_json(cmd, env=None):
     out = subprocess.run(cmd, check=True, capture_output=True, text=True, env=env).stdout
     return [json.loads(l) for l in out.splitlines() if l.startswith("{")]
+
+
+def streaming_write_ms(nbytes, reps=9):
+    """Median time of a `memset` over `nbytes` (the buffer touched once before, so that no page
+    fault is timed)."""
+    buf = ctypes.create_string_buffer(nbytes)
+    ctypes.memset(buf, 1, nbytes)
+    times = []
+    for r in range(reps):
+        t0 = time.perf_counter()
+        ctypes.memset(buf, r & 0xFF, nbytes)
+        times.append((time.perf_counter() - t0) * 1e3)
+    return statistics.median(times)
 
 
 def main():
@@ -38,6 +59,8 @@ def main():
                     help="also one thread each: protok --threads 1 --no-overlap, llvmpipe --threads 0")
     ap.add_argument("--protok", default=os.path.join(ROOT, "target", "release", "protok"),
                     help="the protok binary to run (default: the release build)")
+    ap.add_argument("--bound", action="store_true",
+                    help="also time a streaming write of fill's and blend's bytes a frame")
     a = ap.parse_args()
     protok = a.protok
     bench_py = os.path.join(a.anchor, "bench.py")
@@ -66,6 +89,19 @@ def main():
     print("|---:|---|---:|---:|---:|")
     for t, n, o, p, r in rows:
         print(f"| {t} | {n} | {o:.1f} | {p:.1f} | {r:.2f} |")
+    ours = {(t, n): o for t, n, o, _, _ in rows}
+    if any(t == "2" for t, *_ in rows) and any(t == "single" for t, *_ in rows):
+        eff = [f"{n} {ours['single', n] / ours['2', n] / 2:.2f}" for n in names
+               if ("2", n) in ours and ("single", n) in ours]
+        print()
+        print("Scaling efficiency (single-row time / 2-thread time / 2): " + ", ".join(eff))
+    if a.bound:
+        print()
+        for n, nbytes in FRAME_BYTES.items():
+            bound = streaming_write_ms(nbytes)
+            label = lambda t: t if t == "single" else f"{t} threads"
+            times = ", ".join(f"{label(t)} {o / bound:.1f}x" for (t, m), o in ours.items() if m == n)
+            print(f"{n}: streaming write of {nbytes / 1e6:.1f} MB {bound:.2f} ms; protok {times or '-'}")
 
 
 if __name__ == "__main__":

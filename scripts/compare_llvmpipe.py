@@ -90,16 +90,16 @@ def main():
     for t, n, o, p, r in rows:
         print(f"| {t} | {n} | {o:.1f} | {p:.1f} | {r:.2f} |")
     ours = {(t, n): o for t, n, o, _, _ in rows}
-    if any(t == "2" for t, *_ in rows) and any(t == "single" for t, *_ in rows):
-        eff = [f"{n} {ours['single', n] / ours['2', n] / 2:.2f}" for n in names
-               if ("2", n) in ours and ("single", n) in ours]
+    eff = [f"{n} {ours['single', n] / ours['2', n] / 2:.2f}" for n in names
+           if ("2", n) in ours and ("single", n) in ours]
+    if eff:
         print()
         print("Scaling efficiency (single-row time / 2-thread time / 2): " + ", ".join(eff))
     if a.bound:
         print()
+        label = lambda t: t if t == "single" else f"{t} threads"
         for n, nbytes in FRAME_BYTES.items():
             bound = streaming_write_ms(nbytes)
-            label = lambda t: t if t == "single" else f"{t} threads"
             times = ", ".join(f"{label(t)} {o / bound:.1f}x" for (t, m), o in ours.items() if m == n)
             print(f"{n}: streaming write of {nbytes / 1e6:.1f} MB {bound:.2f} ms; protok {times or '-'}")
 

@@ -23,7 +23,7 @@ use crate::stream::{StreamOutput, StreamStats};
 use crate::varyings::Varyings;
 use glam::Vec4;
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Mutex, OnceLock};
 
 /// Primitives per front-end work item.
@@ -551,15 +551,7 @@ impl Device {
             return Ok(stats);
         }
         let span = (asm.max_id - asm.min_id) as usize + 1;
-        let used = if draw.indices.is_some() {
-            let mut u = vec![false; span];
-            for &id in &asm.ids {
-                u[(id - asm.min_id) as usize] = true;
-            }
-            Some(u)
-        } else {
-            None
-        };
+        let used = draw.indices.is_some().then(|| self.referenced(&asm, span));
         let planes = ClipPlanes::new(&pipeline.raster, &vp);
         let mut run = Run {
             pipeline,
@@ -592,6 +584,29 @@ impl Device {
         drop(run);
         self.buffers.put_vec(asm.ids);
         Ok(stats)
+    }
+
+    /// Which of the vertices `asm.min_id ..= asm.min_id + span - 1` the assembled primitives
+    /// reference, marked on the workers in chunks of ids. Each flag only ever goes from false
+    /// to true, so the result is the same for any thread count and order; a flag already
+    /// set is not stored again (a mesh vertex is shared by about six triangles, and stores
+    /// to a line another worker holds would bounce it between the cores). Marked on the
+    /// calling thread, this was 1.4% of the `tris` workload at one thread, on the critical
+    /// path with two.
+    fn referenced(&self, asm: &Assembled, span: usize) -> Vec<AtomicBool> {
+        const MARK_CHUNK: usize = 1 << 16;
+        let used: Vec<AtomicBool> = (0..span).map(|_| AtomicBool::new(false)).collect();
+        self.pool.install(|| {
+            asm.ids.par_chunks(MARK_CHUNK).for_each(|ids| {
+                for &id in ids {
+                    let flag = &used[(id - asm.min_id) as usize];
+                    if !flag.load(Ordering::Relaxed) {
+                        flag.store(true, Ordering::Relaxed);
+                    }
+                }
+            })
+        });
+        used
     }
 
     /// The vertex stage and the batches of every instance group of a draw; `D` is the number
@@ -1043,7 +1058,7 @@ struct Run<'r, 't, 'so, Vx, V, FS> {
     fs: &'r FS,
     draw: &'r Draw<'r, Vx>,
     asm: &'r Assembled,
-    used: Option<&'r [bool]>,
+    used: Option<&'r [AtomicBool]>,
     span: usize,
     planes: &'r ClipPlanes,
     raster: Option<(

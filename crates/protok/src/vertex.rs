@@ -7,6 +7,7 @@ use crate::clip::{ClipPlanes, ClipVertex};
 use crate::setup::SetupState;
 use crate::shader::{VertexIds, VertexShader};
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Shades vertices `min_id ..= max_id` (those with `used[id - min_id]`, or all when `used` is
 /// `None`) for `instances` consecutive instances starting at instance id `first_instance`.
@@ -19,24 +20,30 @@ pub(crate) fn shade_vertices<VS: VertexShader, const D: usize>(
     vertices: &[VS::Vertex],
     min_id: u32,
     span: usize,
-    used: Option<&[bool]>,
+    used: Option<&[AtomicBool]>,
     first_instance: u32,
     instances: u32,
     planes: &ClipPlanes,
     setup: Option<&SetupState>,
     out: &mut Vec<ClipVertex<VS::Varyings, D>>,
 ) -> u64 {
+    let len = span * instances as usize;
     out.clear();
-    out.resize(span * instances as usize, ClipVertex::default());
+    out.reserve(len);
     const CHUNK: usize = 1024;
-    out.par_chunks_mut(CHUNK)
+    // Each slot is written once, where it is shaded: filling the buffer with default
+    // vertices first (`resize`) was a serial pass over it before the parallel one, 1.1% of
+    // the `tris` workload.
+    let shaded = out.spare_capacity_mut()[..len]
+        .par_chunks_mut(CHUNK)
         .enumerate()
         .map(|(c, chunk)| {
             let mut n = 0u64;
             // The instance and vertex of each slot without a division per vertex.
             let at = crate::instance_major(c * CHUNK, span);
             for (slot, (inst, local)) in chunk.iter_mut().zip(at) {
-                if used.is_some_and(|u| !u[local]) {
+                if used.is_some_and(|u| !u[local].load(Ordering::Relaxed)) {
+                    slot.write(ClipVertex::default());
                     continue;
                 }
                 let id = min_id + local as u32;
@@ -47,10 +54,16 @@ pub(crate) fn shade_vertices<VS: VertexShader, const D: usize>(
                         instance: first_instance.wrapping_add(inst as u32),
                     },
                 );
-                *slot = ClipVertex::of_output(o, planes, setup);
+                slot.write(ClipVertex::of_output(o, planes, setup));
                 n += 1;
             }
             n
         })
-        .sum()
+        .sum();
+    // SAFETY: the capacity is at least `len` (reserved above), and every one of the first
+    // `len` slots was written above: the chunks cover them all, and each slot gets its
+    // shaded vertex or, unreferenced, the default one. (A panicking program unwinds before
+    // this, leaving the buffer empty.)
+    unsafe { out.set_len(len) };
+    shaded
 }

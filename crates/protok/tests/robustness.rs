@@ -601,6 +601,50 @@ fn indexed_draws_shade_each_unique_vertex_once() {
     assert_eq!(st.primitives_rasterized, 2);
 }
 
+/// A large indexed draw (its ids marked in several chunks, on both workers) shades exactly
+/// the vertices its indices reference, at one thread and at two, and draws the same pixels.
+#[test]
+fn large_sparse_draws_shade_only_referenced_vertices() {
+    // 300,000 ids: a fan, triangle t references vertices 0, 3t + 3 and 3t + 6 of 310,000,
+    // so the multiples of 3 up to 300,003 are referenced (100,002 vertices); every other
+    // vertex is a NaN that would poison a pixel if shaded and used.
+    let tris = 100_000u32;
+    let mut verts = vec![
+        Vert {
+            pos: Vec4::new(f32::NAN, 0.0, 0.0, 1.0),
+            attr: Vec4::ONE
+        };
+        310_000
+    ];
+    for (k, v) in verts.iter_mut().enumerate().step_by(3) {
+        let a = (k / 3) as f32 * 0.001;
+        *v = pv(32.0 + 30.0 * a.cos(), 32.0 + 30.0 * a.sin());
+    }
+    verts[0] = pv(32.0, 32.0);
+    let idx: Vec<u32> = (0..tris).flat_map(|t| [0, 3 * t + 3, 3 * t + 6]).collect();
+    let draw = Draw::new(&verts).indexed(Indices::U32(&idx));
+    let mut images = Vec::new();
+    for threads in [1, 2] {
+        let n = AtomicU64::new(0);
+        let mut ct = target();
+        let st = Device::new(threads)
+            .unwrap()
+            .draw(
+                &mut RenderTargets::new().color(&mut ct),
+                &Pipeline::default(),
+                &Counting(&n),
+                &Solid(Vec4::ONE),
+                &draw,
+            )
+            .unwrap();
+        assert_eq!(st.vertices_shaded, 100_002, "{threads} threads");
+        assert_eq!(n.load(Ordering::Relaxed), 100_002, "{threads} threads");
+        assert!(st.raster.fragments_written > 0, "{threads} threads");
+        images.push(drawn_set(&ct));
+    }
+    assert_eq!(images[0], images[1]);
+}
+
 /// User clip distances: primitives are clipped where an interpolated distance is negative.
 #[test]
 fn user_clip_distances_clip() {

@@ -188,9 +188,19 @@ impl VertexShader for Counting<'_> {
 }
 
 fn draw_counting(p: &Pipeline, draw: &Draw<Vert>) -> (DrawStats, u64) {
+    let (st, calls, _) = draw_counting_on(&device(), p, draw);
+    (st, calls)
+}
+
+/// [`draw_counting`] on `dev`, with the target drawn.
+fn draw_counting_on(
+    dev: &Device,
+    p: &Pipeline,
+    draw: &Draw<Vert>,
+) -> (DrawStats, u64, ColorTarget) {
     let n = AtomicU64::new(0);
     let mut ct = target();
-    let st = device()
+    let st = dev
         .draw(
             &mut RenderTargets::new().color(&mut ct),
             p,
@@ -199,7 +209,7 @@ fn draw_counting(p: &Pipeline, draw: &Draw<Vert>) -> (DrawStats, u64) {
             draw,
         )
         .unwrap();
-    (st, n.load(Ordering::Relaxed))
+    (st, n.load(Ordering::Relaxed), ct)
 }
 
 /// Vertices that do not complete a primitive are ignored (not assembled, not shaded).
@@ -625,20 +635,10 @@ fn large_sparse_draws_shade_only_referenced_vertices() {
     let draw = Draw::new(&verts).indexed(Indices::U32(&idx));
     let mut images = Vec::new();
     for threads in [1, 2] {
-        let n = AtomicU64::new(0);
-        let mut ct = target();
-        let st = Device::new(threads)
-            .unwrap()
-            .draw(
-                &mut RenderTargets::new().color(&mut ct),
-                &Pipeline::default(),
-                &Counting(&n),
-                &Solid(Vec4::ONE),
-                &draw,
-            )
-            .unwrap();
+        let dev = Device::new(threads).unwrap();
+        let (st, calls, ct) = draw_counting_on(&dev, &Pipeline::default(), &draw);
         assert_eq!(st.vertices_shaded, 100_002, "{threads} threads");
-        assert_eq!(n.load(Ordering::Relaxed), 100_002, "{threads} threads");
+        assert_eq!(calls, 100_002, "{threads} threads");
         assert!(st.raster.fragments_written > 0, "{threads} threads");
         images.push(drawn_set(&ct));
     }

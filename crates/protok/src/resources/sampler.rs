@@ -6,6 +6,7 @@
 //! the texel containing the sample point; linear is two lerps (along u, then v) of the 2x2
 //! texels around it; trilinear lerps the two neighbouring levels by the fraction of λ.
 use crate::pipeline::CompareFunction;
+use crate::resources::lanes;
 use crate::resources::texture::TexelSource;
 use glam::{Vec2, Vec3, Vec4};
 
@@ -95,24 +96,20 @@ impl Wrap {
     /// branch per lane.
     #[inline(always)]
     fn taps4(self, i0: [i32; 4], size: u32) -> Option<[[u32; 4]; 2]> {
-        let i1 = crate::map4(i0, |i| i.wrapping_add(1));
-        let inside = i0
-            .iter()
-            .fold(true, |all, &i| all & ((i as u32) < size - 1));
-        if inside {
-            return Some([crate::map4(i0, |i| i as u32), crate::map4(i1, |i| i as u32)]);
+        // In u32 lanes (`lanes`): `i as u32`, and `i + 1` wrapping, of each lane.
+        let (u0, u1) = (lanes::bits(i0), lanes::add_n(lanes::bits(i0), 1));
+        if lanes::all_below([u0], size - 1) {
+            return Some([u0, u1]);
         }
         let n = size as i32;
         match self {
+            // `i & (n - 1)` has the same bits in i32 and u32.
             Wrap::Repeat if size.is_power_of_two() => {
-                let wrap = |c: [i32; 4]| crate::map4(c, |i| (i & (n - 1)) as u32);
-                Some([wrap(i0), wrap(i1)])
+                Some([lanes::and_n(u0, size - 1), lanes::and_n(u1, size - 1)])
             }
-            Wrap::ClampToEdge => {
-                let clamp = |c: [i32; 4]| crate::map4(c, |i| i.clamp(0, n - 1) as u32);
-                Some([clamp(i0), clamp(i1)])
-            }
+            Wrap::ClampToEdge => Some([lanes::clamp_i32(u0, n - 1), lanes::clamp_i32(u1, n - 1)]),
             _ => {
+                let i1 = crate::map4(i0, |i| i.wrapping_add(1));
                 let mut taps = [[0u32; 4]; 2];
                 for (c, col) in [i0, i1].iter().zip(&mut taps) {
                     for (&i, t) in c.iter().zip(col.iter_mut()) {

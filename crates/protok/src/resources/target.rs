@@ -6,6 +6,7 @@
 //! without locks and without `unsafe`. Read back converts to ordinary row-major images.
 use crate::error::{Error, Result};
 use crate::resources::format::{f32_to_unorm8, linear_to_srgb, ColorFormat, DepthFormat};
+use crate::resources::lanes;
 use glam::Vec4;
 use std::path::Path;
 
@@ -598,45 +599,37 @@ impl DepthStencilTarget {
         // TileGrid::col_offset and row_offset of the clamped coordinates: each is below
         // the plane's length (the tiles cover every pixel), so neither wraps in u32.
         let stride = self.grid.tiles_x.wrapping_mul(TILE_PIXELS as u32);
+        // In u32 lanes (`lanes`, a few SSE2 operations a step).
+        const S: i32 = TILE_SHIFT as i32;
         let col = |x: [u32; 4]| {
-            crate::map4(x, |x| {
-                let x = x.min(w - 1);
-                ((x >> TILE_SHIFT) << (2 * TILE_SHIFT)) | (x & (TILE_SIZE - 1))
-            })
+            let x = lanes::min_n(x, w - 1);
+            lanes::or(
+                lanes::shl::<{ 2 * S }>(lanes::shr::<S>(x)),
+                lanes::and_n(x, TILE_SIZE - 1),
+            )
         };
         let row = |y: [u32; 4]| {
-            crate::map4(y, |y| {
-                let y = y.min(h - 1);
-                (y >> TILE_SHIFT)
-                    .wrapping_mul(stride)
-                    .wrapping_add((y & (TILE_SIZE - 1)) << TILE_SHIFT)
-            })
+            let y = lanes::min_n(y, h - 1);
+            lanes::add(
+                lanes::mul_n(lanes::shr::<S>(y), stride),
+                lanes::shl::<S>(lanes::and_n(y, TILE_SIZE - 1)),
+            )
         };
         let (c0, c1) = (col(xs[0]), col(xs[1]));
         let (r0, r1) = (row(ys[0]), row(ys[1]));
-        let add = |r: [u32; 4], c: [u32; 4]| {
-            [
-                r[0].wrapping_add(c[0]),
-                r[1].wrapping_add(c[1]),
-                r[2].wrapping_add(c[2]),
-                r[3].wrapping_add(c[3]),
-            ]
-        };
-        let idx = [add(r0, c0), add(r0, c1), add(r1, c0), add(r1, c1)];
-        // Lane-wise maxima, then across the lanes, written out: as an iterator fold the
-        // compiler sometimes left it an out-of-line scalar loop (38M instructions in two
-        // shadow frames, after an unrelated change elsewhere moved its inlining).
-        let lanes = crate::map4([0, 1, 2, 3], |l| {
-            idx[0][l].max(idx[1][l]).max(idx[2][l].max(idx[3][l]))
-        });
-        let max = lanes[0].max(lanes[1]).max(lanes[2].max(lanes[3]));
-        if max as usize >= len {
+        let idx = [
+            lanes::add(r0, c0),
+            lanes::add(r0, c1),
+            lanes::add(r1, c0),
+            lanes::add(r1, c1),
+        ];
+        // One bounds check for the sixteen loads (`len` fits in u32, checked above).
+        if !lanes::all_below(idx, len as u32) {
             // Not reached: the clamped coordinates address the plane.
             return None;
         }
         let load = |tap: [u32; 4]| {
-            // SAFETY: every index is at most `max`, which is below `self.depth.len()` (checked
-            // above).
+            // SAFETY: every index is below `self.depth.len()` (checked above).
             crate::map4(tap, |i| unsafe { *self.depth.get_unchecked(i as usize) })
         };
         Some([load(idx[0]), load(idx[1]), load(idx[2]), load(idx[3])])

@@ -8,7 +8,6 @@
 //! previous pass rendered without a copy (depth targets too, as shadow maps).
 use crate::error::{Error, Result};
 use crate::resources::format::ColorFormat;
-use crate::resources::lanes;
 use crate::resources::target::{ColorTarget, DepthStencilTarget};
 use glam::Vec4;
 
@@ -556,18 +555,26 @@ fn footprint_indices_u32(
     // With x < width and y < height, y * width + x < width * height, which fits in u32 when
     // the level does.
     let fits = width as u64 * height as u64 <= len.min(u32::MAX as usize) as u64;
-    // In u32 lanes (`lanes`, a few SSE2 operations a step). Written lane by lane, the
-    // bounds checks compiled to sixteen compares and branches and the rows to eight `imul`s,
-    // with the lanes spilled to the stack in between (the shadow workload's profile).
-    if !(fits && lanes::all_below(xs, width) && lanes::all_below(ys, height)) {
+    // Written out lane by lane: as an iterator fold (`c.iter().flatten().fold(..)`) LLVM
+    // kept it out of line, without AVX2, in one release build (0.5% of phong_tex).
+    // Left lane-wise rather than on SSE2 registers (`lanes`): the sixteen indices feed
+    // sixteen loads, and from a register each had to be extracted first (phong_tex single
+    // 3-5% slower in swapped-order rounds, with 5% fewer instructions).
+    let inside = |c: [[u32; 4]; 2], n: u32| {
+        let lane = |l: usize| (c[0][l] < n) & (c[1][l] < n);
+        lane(0) & lane(1) & lane(2) & lane(3)
+    };
+    if !(fits && inside(xs, width) && inside(ys, height)) {
         return None;
     }
-    let (r0, r1) = (lanes::mul_n(ys[0], width), lanes::mul_n(ys[1], width));
+    let row = |y: [u32; 4]| crate::map4(y, |y| y * width);
+    let (r0, r1) = (row(ys[0]), row(ys[1]));
+    let add = |r: [u32; 4], x: [u32; 4]| [r[0] + x[0], r[1] + x[1], r[2] + x[2], r[3] + x[3]];
     Some([
-        lanes::add(r0, xs[0]),
-        lanes::add(r0, xs[1]),
-        lanes::add(r1, xs[0]),
-        lanes::add(r1, xs[1]),
+        add(r0, xs[0]),
+        add(r0, xs[1]),
+        add(r1, xs[0]),
+        add(r1, xs[1]),
     ])
 }
 

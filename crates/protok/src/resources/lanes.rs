@@ -1,5 +1,6 @@
 //! Four `u32` lanes per operation: the integer arithmetic of texel addressing (wrapping,
-//! clamping, bounds checks, `y * width + x`) for the four footprints of a quad.
+//! clamping, bounds checks, tiled shadow-map addresses) for the four footprints of a quad.
+//! The RGBA8 texture indices stay lane-wise (see `footprint_indices_u32`).
 //!
 //! On x86-64 each function is a few SSE2 instructions on one register. Written lane by lane
 //! (`map4` and folds), the compiler had kept these steps scalar: in the shadow workload's

@@ -97,7 +97,8 @@ impl Wrap {
     #[inline(always)]
     fn taps4(self, i0: [i32; 4], size: u32) -> Option<[[u32; 4]; 2]> {
         // In u32 lanes (`lanes`): `i as u32`, and `i + 1` wrapping, of each lane.
-        let (u0, u1) = (lanes::bits(i0), lanes::add_n(lanes::bits(i0), 1));
+        let u0 = lanes::bits(i0);
+        let u1 = lanes::add_n(u0, 1);
         if lanes::all_below([u0], size - 1) {
             return Some([u0, u1]);
         }

@@ -222,23 +222,26 @@ fn quads<FS: FragmentShader, const M: u8>(
         [0, sx, sy, sx + sy].map(|o| o - e[i].min)
     });
     let qx_start = area[0] & !1;
+    // The pixel columns inside `rect`, bit k for column `qx_start + k`: the area is at most a
+    // block wide (plus the column `qx_start` adds), so 2 * BLOCK bits hold every column the
+    // loop visits.
+    debug_assert!(area[2] - qx_start <= 2 * BLOCK);
+    let column_bits = |n: i32| (1u32 << n.clamp(0, 2 * BLOCK)) - 1;
+    let columns = column_bits(x1 - qx_start) & !column_bits(x0 - qx_start);
     let mut qy = area[1] & !1;
     while qy < area[3] {
         let mut ev: [i64; 3] = std::array::from_fn(|i| e[i].at_pixel(qx_start, qy));
-        // The lanes inside `rect` by row: bit 0 for row qy, bit 1 for qy + 1.
-        let rows = ((qy >= y0) & (qy < y1)) as u8 | (((qy + 1 >= y0) & (qy + 1 < y1)) as u8) << 1;
+        // A quad's lanes inside `rect` are its columns' two bits times `rows`: 1 puts them
+        // at lanes 0-1 (row qy), 4 at lanes 2-3 (row qy + 1), 5 at both.
+        let rows = ((qy >= y0) & (qy < y1)) as u32 | (((qy + 1 >= y0) & (qy + 1 < y1)) as u32) << 2;
+        let mut cols = columns;
         let mut qx = qx_start;
         while qx < area[2] {
-            let inner = rows == 3 && qx >= x0 && qx + 1 < x1;
-            let mask = if full && inner {
-                0xF
+            let in_rect = ((cols & 3) * rows) as u8;
+            let mask = if full {
+                in_rect
             } else {
-                let outside = outside_lanes(&ev, &off);
-                let covered = if full { 0xF } else { !outside & 0xF };
-                let cols =
-                    ((qx >= x0) & (qx < x1)) as u8 | (((qx + 1 >= x0) & (qx + 1 < x1)) as u8) << 1;
-                let in_rect = (cols * (rows & 1)) | ((cols * (rows >> 1)) << 2);
-                covered & in_rect
+                !outside_lanes(&ev, &off) & in_rect
             };
             if mask != 0 {
                 shade_quad::<FS, M>(fs, be, prim, tile, qx, qy, mask, ev[0], ev[2], stats);
@@ -246,6 +249,7 @@ fn quads<FS: FragmentShader, const M: u8>(
             for i in 0..3 {
                 ev[i] += 2 * step_x[i];
             }
+            cols >>= 2;
             qx += 2;
         }
         qy += 2;

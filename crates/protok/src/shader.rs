@@ -161,6 +161,13 @@ pub trait FragmentShader: Sync {
         // A plain loop rather than `array::from_fn`: the compiler inlines the program into the
         // rasterizer (and its wide instruction set) instead of calling a closure per lane.
         let mut out = [None; 4];
+        if live == 0xF {
+            // Every lane live (most quads): the same calls without a test per lane.
+            for (l, o) in out.iter_mut().enumerate() {
+                *o = self.shade(&Fragment::new(quad, l));
+            }
+            return out;
+        }
         for (l, o) in out.iter_mut().enumerate() {
             if live & (1 << l) != 0 {
                 *o = self.shade(&Fragment::new(quad, l));

@@ -11,9 +11,10 @@ Thread counts are as the two benches define them: protok's N workers plus the ca
 calling thread (vertex processing and binning). `--single` adds rows with one thread each:
 protok with one worker and no overlap (`--threads 1 --no-overlap`: the calling thread waits),
 llvmpipe with LP_NUM_THREADS=0 (everything on the calling thread); its rows say "single".
-For each thread count and workload the two run alternately (A, B, A, B, ...), `--rounds` times;
-the reported ratio is the median of the per-round ratios, because these machines drift by
-1.3-1.6x over minutes.
+For each thread count and workload the two run alternately, `--rounds` times, and which of the
+two runs first swaps every round (protok then llvmpipe, llvmpipe then protok, ...): a fixed
+order was measured to favour the first binary by a few percent. The reported ratio is the median
+of the per-round ratios, because these machines drift by 1.3-1.6x over minutes.
 With 2 threads and `--single`, the scaling efficiency (2-thread speed-up over the single row,
 divided by 2) follows the table. `--bound` also times a streaming write (`memset` on one core,
 median of 9) of the bytes fill and blend write a frame, and prints protok's fill and blend
@@ -72,11 +73,16 @@ def main():
     for t, ours_args, peer_threads in modes:
         for n in names:
             ratios, ours, peers = [], [], []
-            for _ in range(a.rounds):
-                p = run_json([protok, "bench", "--json", "--workload", n, *ours_args,
-                              "--frames", str(a.frames)])[0]
-                l = run_json([sys.executable, bench_py, "--threads", peer_threads, "--only", VARIANTS.get(n, n),
-                              "--frames", str(a.frames)])[0]
+            ours_cmd = [protok, "bench", "--json", "--workload", n, *ours_args, "--frames", str(a.frames)]
+            peer_cmd = [sys.executable, bench_py, "--threads", peer_threads, "--only", VARIANTS.get(n, n),
+                        "--frames", str(a.frames)]
+            for r in range(a.rounds):
+                if r % 2 == 0:
+                    p = run_json(ours_cmd)[0]
+                    l = run_json(peer_cmd)[0]
+                else:
+                    l = run_json(peer_cmd)[0]
+                    p = run_json(ours_cmd)[0]
                 ours.append(p["median_ms"]); peers.append(l["median_ms"])
                 ratios.append(p["median_ms"] / l["median_ms"])
             rows.append((t, n, statistics.median(ours), statistics.median(peers), statistics.median(ratios)))

@@ -73,16 +73,14 @@ def main():
     for t, ours_args, peer_threads in modes:
         for n in names:
             ratios, ours, peers = [], [], []
-            ours_cmd = [protok, "bench", "--json", "--workload", n, *ours_args, "--frames", str(a.frames)]
-            peer_cmd = [sys.executable, bench_py, "--threads", peer_threads, "--only", VARIANTS.get(n, n),
-                        "--frames", str(a.frames)]
+            cmds = {"protok": [protok, "bench", "--json", "--workload", n, *ours_args,
+                               "--frames", str(a.frames)],
+                    "llvmpipe": [sys.executable, bench_py, "--threads", peer_threads,
+                                 "--only", VARIANTS.get(n, n), "--frames", str(a.frames)]}
             for r in range(a.rounds):
-                if r % 2 == 0:
-                    p = run_json(ours_cmd)[0]
-                    l = run_json(peer_cmd)[0]
-                else:
-                    l = run_json(peer_cmd)[0]
-                    p = run_json(ours_cmd)[0]
+                order = ["protok", "llvmpipe"] if r % 2 == 0 else ["llvmpipe", "protok"]
+                got = {who: run_json(cmds[who])[0] for who in order}
+                p, l = got["protok"], got["llvmpipe"]
                 ours.append(p["median_ms"]); peers.append(l["median_ms"])
                 ratios.append(p["median_ms"] / l["median_ms"])
             rows.append((t, n, statistics.median(ours), statistics.median(peers), statistics.median(ratios)))
